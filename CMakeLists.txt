@@ -1,0 +1,92 @@
+cmake_minimum_required(VERSION 3.16)
+project(spectral_corr VERSION 0.1.0 LANGUAGES CXX)
+
+# Tests, apps and benchmarks are on by default only when this is the top-level project,
+# so that add_subdirectory() users get just the library.
+set(_sc_top OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_sc_top ON)
+endif()
+option(SPECTRAL_CORR_BUILD_TESTS "Build the Catch2 test suite" ${_sc_top})
+option(SPECTRAL_CORR_BUILD_APPS "Build the command-line tools" ${_sc_top})
+option(SPECTRAL_CORR_BUILD_BENCH "Build the benchmarks" ${_sc_top})
+option(SPECTRAL_CORR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPECTRAL_CORR_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(spectra REQUIRED)
+find_package(OpenMesh REQUIRED)
+find_package(flann REQUIRED)
+find_package(CGAL REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(Threads REQUIRED)
+
+include(GNUInstallDirs)
+
+# ---- header part: Eigen-only stages ----------------------------------------------------------
+add_library(spectral_corr_headers INTERFACE)
+add_library(spectral_corr::headers ALIAS spectral_corr_headers)
+target_include_directories(spectral_corr_headers INTERFACE
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_features(spectral_corr_headers INTERFACE cxx_std_17)
+target_link_libraries(spectral_corr_headers INTERFACE Eigen3::Eigen Spectra::Spectra)
+
+# ---- compiled part: the stages behind OpenMesh, CGAL and FLANN -------------------------------
+# CGAL is instantiated in geodesics_cgal.cpp only: it dominates compile time.
+add_library(spectral_corr
+  src/mesh_io.cpp
+  src/mesh_checks.cpp
+  src/geodesics_cgal.cpp
+  src/knn_flann.cpp
+  src/pipeline.cpp)
+add_library(spectral_corr::spectral_corr ALIAS spectral_corr)
+target_link_libraries(spectral_corr
+  PUBLIC spectral_corr_headers
+  PRIVATE OpenMeshCore flann::flann_cpp CGAL::CGAL ZLIB::ZLIB Threads::Threads)
+if(TARGET CGAL::Eigen3_support)
+  target_link_libraries(spectral_corr PRIVATE CGAL::Eigen3_support)
+endif()
+target_compile_options(spectral_corr PRIVATE -Wall -Wextra)
+set_target_properties(spectral_corr PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+if(SPECTRAL_CORR_SANITIZE)
+  set(_sc_san -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  target_compile_options(spectral_corr_headers INTERFACE ${_sc_san})
+  target_link_options(spectral_corr_headers INTERFACE ${_sc_san})
+endif()
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+if(SPECTRAL_CORR_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+if(SPECTRAL_CORR_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(SPECTRAL_CORR_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# ---- install and export: find_package(spectral_corr) for users -------------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS spectral_corr spectral_corr_headers EXPORT spectral_corrTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/spectral_corr DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT spectral_corrTargets NAMESPACE spectral_corr::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spectral_corr)
+configure_package_config_file(cmake/spectral_corrConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/spectral_corrConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spectral_corr)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/spectral_corrConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/spectral_corrConfig.cmake
+  ${PROJECT_BINARY_DIR}/spectral_corrConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spectral_corr)

@@ -1,0 +1,9 @@
+add_executable(spectral_corr_cli spectral_corr.cpp)
+set_target_properties(spectral_corr_cli PROPERTIES OUTPUT_NAME spectral_corr)
+target_link_libraries(spectral_corr_cli PRIVATE spectral_corr::spectral_corr)
+target_compile_options(spectral_corr_cli PRIVATE -Wall -Wextra)
+
+add_executable(make_default_pair make_default_pair.cpp)
+target_link_libraries(make_default_pair PRIVATE spectral_corr::spectral_corr)
+
+install(TARGETS spectral_corr_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -1,0 +1,41 @@
+#pragma once
+/// \file mesh_checks.h
+/// \brief Mesh validation and small topology utilities that do not depend on any heavy library.
+
+#include <spectral_corr/types.h>
+
+#include <string>
+
+namespace spectral_corr {
+
+/// \brief Check the preconditions every stage relies on; throws on the first violation.
+///
+/// Checks: at least one face; finite coordinates; indices in [0, #V); no face repeating a vertex;
+/// no edge shared by more than two faces; no face of (numerically) zero area unless
+/// \p allow_degenerate. `where` (a file name, "source mesh") prefixes every message.
+/// \throw InvalidInputError naming \p where, the offending face/vertex index and value
+void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degenerate = false);
+
+/// \brief Connected components of the face graph (vertices joined by an edge).
+/// \param[out] vertex_component  #V component id per vertex; unreferenced vertices get their own id
+/// \return number of components
+int connected_components(const Mesh& mesh, Eigen::VectorXi& vertex_component);
+
+/// \brief Make the winding consistent across each component (BFS over edge-adjacent faces),
+/// then outward by signed volume. Vertex indices are unchanged; only the order within rows of F.
+/// \return number of faces flipped
+/// \throw InvalidInputError when a component is non-orientable (e.g. a Möbius strip)
+Eigen::Index orient_faces_consistently(Mesh& mesh, const std::string& where);
+
+/// Total surface area (sum of triangle areas).
+double surface_area(const Mesh& mesh);
+
+/// \brief Per-vertex area-weighted normals, unit length (zero for unreferenced vertices).
+/// \return #V by 3
+Eigen::MatrixXd vertex_normals(const Mesh& mesh);
+
+/// \brief Lumped (barycentric) vertex areas: a third of the area of each incident triangle.
+/// \return #V
+Eigen::VectorXd vertex_areas(const Mesh& mesh);
+
+}  // namespace spectral_corr

@@ -1,0 +1,24 @@
+#pragma once
+/// \file types.h
+/// \brief Plain data types shared by every stage.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+namespace spectral_corr {
+
+/// Row-major-free plain triangle mesh: the library's own type, independent of OpenMesh/CGAL.
+/// Vertex i of the mesh is vertex i of the file it was read from (indices are never reordered).
+struct Mesh {
+  Eigen::MatrixXd V;  ///< #V by 3 vertex positions
+  Eigen::MatrixXi F;  ///< #F by 3 triangle vertex indices, 0-based
+
+  Eigen::Index num_vertices() const { return V.rows(); }
+  Eigen::Index num_faces() const { return F.rows(); }
+};
+
+/// A dense point-to-point map: entry i is the target vertex of source vertex i (-1 = unmatched).
+using VertexMap = Eigen::VectorXi;
+
+}  // namespace spectral_corr

@@ -1,0 +1,18 @@
+find_package(Catch2 2 REQUIRED)
+include(Catch)
+
+# Tests that read ../shared/data find it through this definition; they SKIP (with a message)
+# when the folder is absent.
+get_filename_component(SC_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+
+function(sc_add_test name)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE spectral_corr::spectral_corr Catch2::Catch2WithMain)
+  target_compile_definitions(${name} PRIVATE SC_SHARED_DATA="${SC_SHARED_DATA}"
+                                             SC_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+                                             SC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_options(${name} PRIVATE -Wall -Wextra)
+  catch_discover_tests(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+endfunction()
+
+# one test file per header
