@@ -16,3 +16,4 @@ function(sc_add_test name)
 endfunction()
 
 # one test file per header
+sc_add_test(geodesics_test)
