@@ -12,7 +12,9 @@ namespace spectral_corr {
 ///
 /// Checks: at least one face; finite coordinates; indices in [0, #V); no face repeating a vertex;
 /// no edge shared by more than two faces; no face of (numerically) zero area unless
-/// \p allow_degenerate. `where` (a file name, "source mesh") prefixes every message.
+/// \p allow_degenerate (see is_degenerate_face). Even with \p allow_degenerate, a mesh whose
+/// faces *all* have zero area is rejected. `where` (a file name, "source mesh") prefixes every message.
+/// Unreferenced vertices are allowed. Orientability is checked by orient_faces_consistently.
 /// \throw InvalidInputError naming \p where, the offending face/vertex index and value
 void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degenerate = false);
 
@@ -23,9 +25,25 @@ int connected_components(const Mesh& mesh, Eigen::VectorXi& vertex_component);
 
 /// \brief Make the winding consistent across each component (BFS over edge-adjacent faces),
 /// then outward by signed volume. Vertex indices are unchanged; only the order within rows of F.
-/// \return number of faces flipped
-/// \throw InvalidInputError when a component is non-orientable (e.g. a Möbius strip)
+///
+/// Components are edge-connected face sets; each keeps the orientation of its lowest-numbered face
+/// unless its signed volume (about its centroid) is negative, then the whole component is flipped.
+/// Open components (with boundary) use the same rule; flat ones (|volume| ~ 0) keep their seed face.
+/// \return number of faces whose winding differs from the input
+/// \throw InvalidInputError when a component is non-orientable (e.g. a Möbius strip), an index is out
+///        of range or an edge is shared by more than two faces
 Eigen::Index orient_faces_consistently(Mesh& mesh, const std::string& where);
+
+/// \brief True when face \p f has zero area up to rounding:
+/// |(b - a) x (c - a)| <= degenerate_face_tolerance() * (longest edge)^2 (coincident or collinear corners).
+/// \pre indices of face \p f are valid
+bool is_degenerate_face(const Mesh& mesh, Eigen::Index f);
+
+/// Relative tolerance used by is_degenerate_face (1e-12).
+double degenerate_face_tolerance();
+
+/// Number of faces for which is_degenerate_face holds.
+Eigen::Index count_degenerate_faces(const Mesh& mesh);
 
 /// Total surface area (sum of triangle areas).
 double surface_area(const Mesh& mesh);

@@ -1,0 +1,263 @@
+/// \file mesh_checks.cpp
+/// \brief Mesh validation and small topology utilities: plain Eigen and the standard library only.
+
+#include <spectral_corr/exceptions.h>
+#include <spectral_corr/mesh_checks.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <numeric>
+#include <queue>
+#include <sstream>
+#include <unordered_map>
+#include <vector>
+
+namespace spectral_corr {
+namespace {
+
+std::uint64_t edge_key(int a, int b) {
+  const auto lo = static_cast<std::uint32_t>(std::min(a, b));
+  const auto hi = static_cast<std::uint32_t>(std::max(a, b));
+  return (static_cast<std::uint64_t>(lo) << 32) | hi;
+}
+
+std::string prefix(const std::string& where) { return where.empty() ? std::string("mesh: ") : where + ": "; }
+
+Eigen::Vector3d corner(const Mesh& mesh, Eigen::Index f, int c) {
+  return mesh.V.row(mesh.F(f, c)).transpose();
+}
+
+/// Twice the area vector of face f (cross product of two edges).
+Eigen::Vector3d area_vector(const Mesh& mesh, Eigen::Index f) {
+  const Eigen::Vector3d a = corner(mesh, f, 0), b = corner(mesh, f, 1), c = corner(mesh, f, 2);
+  return (b - a).cross(c - a);
+}
+
+/// Faces incident to each undirected edge; throws when an edge has more than two.
+/// Assumes indices are valid (checked by the caller).
+std::unordered_map<std::uint64_t, std::vector<Eigen::Index>> edge_faces(const Mesh& mesh,
+                                                                          const std::string& where) {
+  std::unordered_map<std::uint64_t, std::vector<Eigen::Index>> map;
+  map.reserve(static_cast<size_t>(mesh.F.rows()) * 2);
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
+      auto& list = map[edge_key(a, b)];
+      list.push_back(f);
+      if (list.size() > 2) {
+        std::ostringstream msg;
+        msg << prefix(where) << "non-manifold edge (" << std::min(a, b) << ", " << std::max(a, b)
+            << ") is shared by more than two faces (faces " << list[0] << ", " << list[1] << ", " << list[2]
+            << ")";
+        throw InvalidInputError(msg.str());
+      }
+    }
+  return map;
+}
+
+void check_shape_and_indices(const Mesh& mesh, const std::string& where) {
+  if (mesh.V.cols() != 3 || mesh.F.cols() != 3) {
+    std::ostringstream msg;
+    msg << prefix(where) << "expected V #V by 3 and F #F by 3, got V " << mesh.V.rows() << " by " << mesh.V.cols()
+        << " and F " << mesh.F.rows() << " by " << mesh.F.cols();
+    throw InvalidInputError(msg.str());
+  }
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int i = mesh.F(f, c);
+      if (i < 0 || i >= mesh.V.rows()) {
+        std::ostringstream msg;
+        msg << prefix(where) << "face " << f << " has vertex index " << i << " outside [0, " << mesh.V.rows()
+            << ")";
+        throw InvalidInputError(msg.str());
+      }
+    }
+}
+
+}  // namespace
+
+double degenerate_face_tolerance() { return 1e-12; }
+
+bool is_degenerate_face(const Mesh& mesh, Eigen::Index f) {
+  const Eigen::Vector3d a = corner(mesh, f, 0), b = corner(mesh, f, 1), c = corner(mesh, f, 2);
+  const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+  const double twice_area = (b - a).cross(c - a).norm();
+  // zero area up to rounding: |cross| <= tol * longest^2 (also catches coincident corners)
+  return !(twice_area > degenerate_face_tolerance() * longest2) || longest2 == 0.0;
+}
+
+Eigen::Index count_degenerate_faces(const Mesh& mesh) {
+  Eigen::Index n = 0;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) n += is_degenerate_face(mesh, f) ? 1 : 0;
+  return n;
+}
+
+void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degenerate) {
+  if (mesh.F.rows() == 0) throw InvalidInputError(prefix(where) + "mesh has no faces");
+  check_shape_and_indices(mesh, where);
+  for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(mesh.V(v, k))) {
+        std::ostringstream msg;
+        msg << prefix(where) << "vertex " << v << " has non-finite coordinate " << mesh.V(v, k);
+        throw InvalidInputError(msg.str());
+      }
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const int a = mesh.F(f, 0), b = mesh.F(f, 1), c = mesh.F(f, 2);
+    if (a == b || b == c || a == c) {
+      std::ostringstream msg;
+      msg << prefix(where) << "face " << f << " repeats a vertex (" << a << ", " << b << ", " << c << ")";
+      throw InvalidInputError(msg.str());
+    }
+  }
+  edge_faces(mesh, where);  // throws on a non-manifold edge
+  Eigen::Index degenerate = 0;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    if (!is_degenerate_face(mesh, f)) continue;
+    ++degenerate;
+    if (!allow_degenerate) {
+      std::ostringstream msg;
+      msg << prefix(where) << "face " << f << " (" << mesh.F(f, 0) << ", " << mesh.F(f, 1) << ", "
+          << mesh.F(f, 2) << ") has zero area";
+      throw InvalidInputError(msg.str());
+    }
+  }
+  if (degenerate == mesh.F.rows()) {
+    std::ostringstream msg;
+    msg << prefix(where) << "all " << degenerate << " faces have zero area";
+    throw InvalidInputError(msg.str());
+  }
+}
+
+int connected_components(const Mesh& mesh, Eigen::VectorXi& vertex_component) {
+  const Eigen::Index nv = mesh.V.rows();
+  std::vector<int> parent(static_cast<size_t>(nv));
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int x) {
+    while (parent[x] != x) {
+      parent[x] = parent[parent[x]];
+      x = parent[x];
+    }
+    return x;
+  };
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
+      if (a < 0 || b < 0 || a >= nv || b >= nv) throw InvalidInputError("connected_components: index out of range");
+      const int ra = find(a), rb = find(b);
+      if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+    }
+  // number components in order of their smallest vertex index (deterministic)
+  vertex_component.resize(nv);
+  std::vector<int> id(static_cast<size_t>(nv), -1);
+  int count = 0;
+  for (Eigen::Index v = 0; v < nv; ++v) {
+    const int r = find(static_cast<int>(v));
+    if (id[r] < 0) id[r] = count++;
+    vertex_component(v) = id[r];
+  }
+  return count;
+}
+
+Eigen::Index orient_faces_consistently(Mesh& mesh, const std::string& where) {
+  check_shape_and_indices(mesh, where);
+  const Eigen::Index nf = mesh.F.rows();
+  const auto edges = edge_faces(mesh, where);
+  // flip[f]: 0 keep, 1 flip, -1 not yet visited
+  std::vector<signed char> flip(static_cast<size_t>(nf), -1);
+  auto has_directed_edge = [&](Eigen::Index f, int a, int b) {
+    for (int c = 0; c < 3; ++c)
+      if (mesh.F(f, c) == a && mesh.F(f, (c + 1) % 3) == b) return true;
+    return false;
+  };
+  Eigen::Index flipped = 0;
+  std::vector<Eigen::Index> component;
+  for (Eigen::Index seed = 0; seed < nf; ++seed) {
+    if (flip[seed] >= 0) continue;
+    component.clear();
+    flip[seed] = 0;
+    std::queue<Eigen::Index> queue;
+    queue.push(seed);
+    while (!queue.empty()) {
+      const Eigen::Index f = queue.front();
+      queue.pop();
+      component.push_back(f);
+      for (int c = 0; c < 3; ++c) {
+        const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
+        for (const Eigen::Index g : edges.at(edge_key(a, b))) {
+          if (g == f) continue;
+          // consistent neighbours traverse the shared edge in opposite directions
+          const signed char want = has_directed_edge(g, a, b) ? static_cast<signed char>(1 - flip[f]) : flip[f];
+          if (flip[g] < 0) {
+            flip[g] = want;
+            queue.push(g);
+          } else if (flip[g] != want) {
+            std::ostringstream msg;
+            msg << prefix(where) << "non-orientable surface: faces " << f << " and " << g
+                << " cannot be oriented consistently across edge (" << std::min(a, b) << ", " << std::max(a, b)
+                << ")";
+            throw InvalidInputError(msg.str());
+          }
+        }
+      }
+    }
+    // outward: signed volume of the component (about its centroid) with the chosen orientation
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    Eigen::AlignedBox3d box;
+    for (const Eigen::Index f : component)
+      for (int c = 0; c < 3; ++c) {
+        centroid += corner(mesh, f, c);
+        box.extend(corner(mesh, f, c));
+      }
+    centroid /= 3.0 * static_cast<double>(component.size());
+    double volume = 0.0;
+    for (const Eigen::Index f : component) {
+      const Eigen::Vector3d a = corner(mesh, f, 0) - centroid, b = corner(mesh, f, 1) - centroid,
+                            c = corner(mesh, f, 2) - centroid;
+      const double v = a.dot(b.cross(c)) / 6.0;
+      volume += flip[f] ? -v : v;
+    }
+    const double scale = box.diagonal().norm();
+    if (std::isfinite(volume) && volume < -1e-9 * scale * scale * scale)
+      for (const Eigen::Index f : component) flip[f] = static_cast<signed char>(1 - flip[f]);
+    for (const Eigen::Index f : component)
+      if (flip[f]) {
+        std::swap(mesh.F(f, 1), mesh.F(f, 2));
+        ++flipped;
+      }
+  }
+  return flipped;
+}
+
+double surface_area(const Mesh& mesh) {
+  double area = 0.0;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) area += 0.5 * area_vector(mesh, f).norm();
+  return area;
+}
+
+Eigen::MatrixXd vertex_normals(const Mesh& mesh) {
+  Eigen::MatrixXd N = Eigen::MatrixXd::Zero(mesh.V.rows(), 3);
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const Eigen::RowVector3d n = area_vector(mesh, f).transpose();  // |n| = 2 area: area weighting
+    for (int c = 0; c < 3; ++c) N.row(mesh.F(f, c)) += n;
+  }
+  for (Eigen::Index v = 0; v < N.rows(); ++v) {
+    const double len = N.row(v).norm();
+    if (len > 0.0) N.row(v) /= len;
+  }
+  return N;
+}
+
+Eigen::VectorXd vertex_areas(const Mesh& mesh) {
+  Eigen::VectorXd A = Eigen::VectorXd::Zero(mesh.V.rows());
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const double third = area_vector(mesh, f).norm() / 6.0;
+    for (int c = 0; c < 3; ++c) A(mesh.F(f, c)) += third;
+  }
+  return A;
+}
+
+}  // namespace spectral_corr
