@@ -1,8 +1,12 @@
+find_package(CLI11 REQUIRED)
+
 add_executable(spectral_corr_cli spectral_corr.cpp)
 set_target_properties(spectral_corr_cli PROPERTIES OUTPUT_NAME spectral_corr)
-target_link_libraries(spectral_corr_cli PRIVATE spectral_corr::spectral_corr)
+target_link_libraries(spectral_corr_cli PRIVATE spectral_corr::spectral_corr CLI11::CLI11)
+target_compile_definitions(spectral_corr_cli PRIVATE SPECTRAL_CORR_VERSION="${PROJECT_VERSION}")
 target_compile_options(spectral_corr_cli PRIVATE -Wall -Wextra)
 
+# Generates the bundled default pair in data/ (see data/README.md).
 add_executable(make_default_pair make_default_pair.cpp)
 target_link_libraries(make_default_pair PRIVATE spectral_corr::spectral_corr)
 

@@ -7,7 +7,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BUILD_DIR="${BUILD_DIR:-$ROOT/build}"
 
 PACKAGES=(cmake g++ make pkg-config zlib1g-dev libeigen3-dev libspectra-dev libopenmesh-dev
-          libflann-dev liblz4-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev catch2)
+          libflann-dev liblz4-dev libcli11-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev catch2)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,0 +1,127 @@
+#pragma once
+/// \file affinity.h
+/// \brief The pairwise affinity matrix M over the candidate pairs (paper section 3, equation 2).
+///
+/// M(p, q) = max(0, c - |g_S(s_p, s_q) - g_T(t_p, t_q)|) for compatible pairs, 0 for conflicting
+/// ones (same source and different target, or same target and different source), diagonal from
+/// local features (0, as in the paper). M is symmetric and non-negative, so its leading
+/// eigenvector can be taken non-negative (Perron-Frobenius).
+///
+/// Three interchangeable representations, all Spectra operators (rows(), cols(),
+/// perform_op(const double* x, double* y) const):
+///  - affinity_matrix(): Eigen sparse, built once (wrap in Spectra::SparseSymMatProd);
+///  - AffinityOperator: matrix-free, recomputes entries in every product (no |P|^2 storage);
+///  - dense, for tests: Eigen::MatrixXd(affinity_matrix(...)).
+
+#include <spectral_corr/candidates.h>
+#include <spectral_corr/exceptions.h>
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace spectral_corr {
+
+/// Options of the affinity matrix.
+struct AffinityOptions {
+  /// The constant c of equation (2), as a multiple of the sampling radius r (c = c_factor * r).
+  /// Pairs whose distance mismatch exceeds c get 0, which is what makes M sparse.
+  double c_factor = 2.5;
+  /// Only pairs whose two source points lie within this many radii of each other interact
+  /// (0 = unlimited). A locality bound: far pairs carry the most non-isometric distortion and
+  /// the least information per entry, and dropping them makes M sparse by design.
+  double neighbourhood_factor = 0.0;
+  /// Diagonal value for every candidate (local-feature similarity; 0 in the paper).
+  double diagonal = 0.0;
+};
+
+/// The numbers that define M, resolved from options and the sampling radius.
+struct AffinityParameters {
+  double c = 0.0;              ///< compatibility constant, mesh units
+  double max_src_distance = std::numeric_limits<double>::infinity();  ///< locality bound, mesh units
+  double diagonal = 0.0;
+};
+
+inline AffinityParameters resolve_affinity(const AffinityOptions& o, double radius) {
+  if (!(radius > 0)) throw InvalidInputError("affinity: sampling radius must be positive, got " + std::to_string(radius));
+  if (!(o.c_factor > 0)) throw InvalidInputError("affinity: c_factor must be positive, got " + std::to_string(o.c_factor));
+  AffinityParameters p;
+  p.c = o.c_factor * radius;
+  if (o.neighbourhood_factor > 0) p.max_src_distance = o.neighbourhood_factor * radius;
+  p.diagonal = o.diagonal;
+  return p;
+}
+
+/// Entry M(p, q) for p != q. Ds, Dt: base-to-base distances of source and target.
+template <class DS, class DT>
+inline double affinity_entry(const CandidateSet& P, Eigen::Index p, Eigen::Index q, const DS& Ds, const DT& Dt,
+                             const AffinityParameters& a) {
+  const int sp = P.src(p), sq = P.src(q), tp = P.dst(p), tq = P.dst(q);
+  if (sp == sq || tp == tq) return 0.0;  // conflicting (or identical) assignments
+  const double gs = Ds(sp, sq);
+  if (gs > a.max_src_distance) return 0.0;
+  const double w = a.c - std::abs(gs - Dt(tp, tq));
+  return w > 0 ? w : 0.0;
+}
+
+/// \brief Build M as an Eigen sparse matrix (column by column, no triplet list).
+/// \param P   candidate pairs (#P)
+/// \param Ds  #Ns by #Ns source base-to-base geodesic distances
+/// \param Dt  #Nt by #Nt target base-to-base geodesic distances
+/// \return #P by #P symmetric, non-negative
+template <class DerivedS, class DerivedT>
+Eigen::SparseMatrix<double> affinity_matrix(const CandidateSet& P, const Eigen::MatrixBase<DerivedS>& Ds,
+                                            const Eigen::MatrixBase<DerivedT>& Dt, const AffinityParameters& a) {
+  const Eigen::Index n = P.size();
+  Eigen::SparseMatrix<double> out(n, n);
+  std::vector<double> values;
+  std::vector<int> rows;
+  std::vector<int> outer(static_cast<size_t>(n) + 1, 0);
+  for (Eigen::Index q = 0; q < n; ++q) {
+    for (Eigen::Index p = 0; p < n; ++p) {
+      const double w = (p == q) ? a.diagonal : affinity_entry(P, p, q, Ds.derived(), Dt.derived(), a);
+      if (w > 0) {
+        rows.push_back(static_cast<int>(p));
+        values.push_back(w);
+      }
+    }
+    outer[static_cast<size_t>(q) + 1] = static_cast<int>(rows.size());
+  }
+  const Eigen::Map<const Eigen::SparseMatrix<double>> view(n, n, static_cast<Eigen::Index>(values.size()),
+                                                           outer.data(), rows.data(), values.data());
+  out = view;
+  return out;
+}
+
+/// \brief Matrix-free M: each product recomputes the entries from the two distance matrices.
+/// Memory O(#P) instead of O(nnz); a product costs O(#P^2). Satisfies Spectra's operator concept.
+template <class MatS = Eigen::MatrixXd, class MatT = Eigen::MatrixXd>
+class AffinityOperator {
+ public:
+  using Scalar = double;
+  AffinityOperator(const CandidateSet& P, const MatS& Ds, const MatT& Dt, const AffinityParameters& a)
+      : P_(P), Ds_(Ds), Dt_(Dt), a_(a) {}
+  Eigen::Index rows() const { return P_.size(); }
+  Eigen::Index cols() const { return P_.size(); }
+  /// y = M x
+  void perform_op(const double* x, double* y) const {
+    const Eigen::Index n = P_.size();
+    for (Eigen::Index p = 0; p < n; ++p) {
+      double acc = a_.diagonal * x[p];
+      for (Eigen::Index q = 0; q < n; ++q)
+        if (q != p) acc += affinity_entry(P_, p, q, Ds_, Dt_, a_) * x[q];
+      y[p] = acc;
+    }
+  }
+
+ private:
+  const CandidateSet& P_;
+  const MatS& Ds_;
+  const MatT& Dt_;
+  AffinityParameters a_;
+};
+
+}  // namespace spectral_corr

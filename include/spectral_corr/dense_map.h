@@ -1,0 +1,111 @@
+#pragma once
+/// \file dense_map.h
+/// \brief Extension of the base-vertex map to every source vertex by geodesic signatures.
+///
+/// Each source vertex v is described by its geodesic distances to its nearest matched anchors
+/// (the "signature"); its image is the target vertex whose distances to the images of those
+/// anchors match best in the least-squares sense (geodesic multilateration). Only near anchors
+/// are used because isometric distortion grows with distance, and the search is restricted to
+/// a geodesic disk around the image of the nearest anchor, found from the rows the sampling
+/// stage already computed: no new geodesic solve is needed.
+
+#include <spectral_corr/exceptions.h>
+#include <spectral_corr/types.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <thread>
+#include <vector>
+
+namespace spectral_corr {
+
+/// Options of dense_map.
+struct DenseMapOptions {
+  int num_anchors = 16;        ///< nearest matched anchors in each signature
+  /// The image of v is searched within d(v, nearest anchor) + slack_factor * r of the image of
+  /// its nearest anchor (r: the target's sampling radius). Larger is safer and slower.
+  double slack_factor = 2.0;
+  int threads = 1;             ///< worker threads (0 = hardware concurrency)
+};
+
+/// \brief Dense map of every source vertex from a base correspondence.
+/// \param src_rows   #Ns by #Vs geodesic distances from the source base vertices
+/// \param dst_rows   #Nt by #Vt geodesic distances from the target base vertices
+/// \param anchor_src #m source base indices (rows of src_rows) of the matched pairs
+/// \param anchor_dst #m target base indices (rows of dst_rows), anchor_src[k] <-> anchor_dst[k]
+/// \param dst_radius sampling radius of the target (mesh units)
+/// \return #Vs target vertex per source vertex; -1 for a source vertex that no anchor reaches
+///         (another connected component)
+/// \throw InvalidInputError when there is no anchor
+inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixXd& dst_rows,
+                           const std::vector<int>& anchor_src, const std::vector<int>& anchor_dst,
+                           double dst_radius, const DenseMapOptions& options = {}) {
+  const size_t m = anchor_src.size();
+  if (m == 0 || anchor_dst.size() != m) throw InvalidInputError("dense_map: no matched anchors");
+  const Eigen::Index nvs = src_rows.cols(), nvt = dst_rows.cols();
+  const int na = std::max(1, std::min<int>(options.num_anchors, static_cast<int>(m)));
+  const double slack = options.slack_factor * dst_radius;
+
+  // Anchor rows, gathered contiguously: S(k, v) = d_S(anchor k, v), T(k, w) = d_T(image of k, w).
+  Eigen::MatrixXd S(static_cast<Eigen::Index>(m), nvs), T(static_cast<Eigen::Index>(m), nvt);
+  for (size_t k = 0; k < m; ++k) {
+    S.row(static_cast<Eigen::Index>(k)) = src_rows.row(anchor_src[k]);
+    T.row(static_cast<Eigen::Index>(k)) = dst_rows.row(anchor_dst[k]);
+  }
+  // For each anchor image, the target vertices ordered by distance to it (disk queries by prefix).
+  std::vector<std::vector<int>> by_distance(m);
+  for (size_t k = 0; k < m; ++k) {
+    auto& order = by_distance[k];
+    order.resize(static_cast<size_t>(nvt));
+    std::iota(order.begin(), order.end(), 0);
+    const auto row = T.row(static_cast<Eigen::Index>(k));
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return row(a) < row(b) || (row(a) == row(b) && a < b); });
+  }
+
+  VertexMap map(nvs);
+  auto work = [&](Eigen::Index begin, Eigen::Index end) {
+    std::vector<int> anchors(m);
+    for (Eigen::Index v = begin; v < end; ++v) {
+      std::iota(anchors.begin(), anchors.end(), 0);
+      std::partial_sort(anchors.begin(), anchors.begin() + na, anchors.end(), [&](int a, int b) {
+        return S(a, v) < S(b, v) || (S(a, v) == S(b, v) && a < b);
+      });
+      const int k1 = anchors[0];
+      const double d1 = S(k1, v);
+      if (!std::isfinite(d1)) {
+        map(v) = -1;
+        continue;
+      }
+      const auto& order = by_distance[static_cast<size_t>(k1)];
+      const double limit = d1 + slack;
+      double best = std::numeric_limits<double>::infinity();
+      int best_w = order[0];
+      for (int w : order) {
+        if (T(k1, w) > limit) break;
+        double cost = 0.0;
+        for (int j = 0; j < na && cost < best; ++j) {
+          const int k = anchors[static_cast<size_t>(j)];
+          const double diff = S(k, v) - T(k, w);
+          cost += diff * diff;
+        }
+        if (cost < best) {
+          best = cost;
+          best_w = w;
+        }
+      }
+      map(v) = best_w;
+    }
+  };
+  int threads = options.threads <= 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))
+                                     : options.threads;
+  threads = static_cast<int>(std::min<Eigen::Index>(threads, std::max<Eigen::Index>(1, nvs)));
+  std::vector<std::thread> pool;
+  for (int t = 0; t < threads; ++t) pool.emplace_back(work, nvs * t / threads, nvs * (t + 1) / threads);
+  for (auto& th : pool) th.join();
+  return map;
+}
+
+}  // namespace spectral_corr

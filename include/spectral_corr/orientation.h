@@ -1,0 +1,67 @@
+#pragma once
+/// \file orientation.h
+/// \brief Does a base correspondence preserve orientation? (our answer to the paper's symmetric-flip limitation)
+///
+/// Geodesic distances cannot tell a shape from its mirror image, so on a bilaterally symmetric
+/// shape the spectral assignment finds the direct and the left/right-flipped map equally good.
+/// Orientation can: for a matched anchor a and two nearby matched anchors b, c, the triple
+/// product n(a) · ((b - a) × (c - a)) with the outward normal n has the same sign on both
+/// shapes under an orientation-preserving map and opposite signs under a mirror map. Local
+/// triangles are small against the bending of a near-isometric pose change, so the sign is
+/// robust; we vote over many of them.
+
+#include <spectral_corr/exceptions.h>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <vector>
+
+namespace spectral_corr {
+
+/// Options of orientation_agreement.
+struct OrientationOptions {
+  int neighbours = 6;  ///< nearest matched anchors (geodesically) forming triangles with each anchor
+};
+
+/// \brief Weighted vote in [-1, 1]: +1 all local triangles keep their orientation, -1 all are mirrored.
+/// \param src_points  #m by 3 positions of the matched source anchors
+/// \param src_normals #m by 3 outward unit normals at them
+/// \param dst_points  #m by 3 positions of their matched target anchors (row k matches row k)
+/// \param dst_normals #m by 3
+/// \param src_dist    #m by #m source geodesic distances between the anchors (neighbour choice)
+inline double orientation_agreement(const Eigen::MatrixXd& src_points, const Eigen::MatrixXd& src_normals,
+                                    const Eigen::MatrixXd& dst_points, const Eigen::MatrixXd& dst_normals,
+                                    const Eigen::MatrixXd& src_dist, const OrientationOptions& options = {}) {
+  const Eigen::Index m = src_points.rows();
+  if (m < 3) return 0.0;
+  const int nn = static_cast<int>(std::min<Eigen::Index>(options.neighbours, m - 1));
+  double agree = 0.0, total = 0.0;
+  std::vector<int> order(static_cast<size_t>(m));
+  auto triple = [](const Eigen::MatrixXd& P, const Eigen::MatrixXd& N, Eigen::Index a, Eigen::Index b, Eigen::Index c) {
+    const Eigen::Vector3d u = (P.row(b) - P.row(a)).transpose(), v = (P.row(c) - P.row(a)).transpose();
+    const double scale = u.norm() * v.norm();
+    return scale > 0 ? N.row(a).dot(u.cross(v)) / scale : 0.0;  // sine of the angle, signed by the normal
+  };
+  for (Eigen::Index a = 0; a < m; ++a) {
+    std::iota(order.begin(), order.end(), 0);
+    std::partial_sort(order.begin(), order.begin() + nn + 1, order.end(), [&](int x, int y) {
+      return src_dist(a, x) < src_dist(a, y) || (src_dist(a, x) == src_dist(a, y) && x < y);
+    });
+    for (int i = 0; i <= nn; ++i)
+      for (int j = i + 1; j <= nn; ++j) {
+        const int b = order[static_cast<size_t>(i)], c = order[static_cast<size_t>(j)];
+        if (b == a || c == a) continue;
+        const double ts = triple(src_points, src_normals, a, b, c);
+        const double tt = triple(dst_points, dst_normals, a, b, c);
+        const double w = std::min(std::abs(ts), std::abs(tt));
+        agree += (ts * tt > 0 ? w : -w);
+        total += w;
+      }
+  }
+  return total > 0 ? agree / total : 0.0;
+}
+
+}  // namespace spectral_corr

@@ -1,0 +1,301 @@
+#pragma once
+/// \file pipeline.h
+/// \brief The whole method wired together: sample → distances → MDS → align → candidates →
+/// affinity → leading eigenvector → greedy assignment → orientation check → dense extension.
+///
+/// `match()` runs it with the CGAL geodesic solver chosen in the options. `match_with()` is the
+/// same pipeline over any geodesic solver type (compile-time swap: a test double, another library).
+
+#include <spectral_corr/affinity.h>
+#include <spectral_corr/alignment.h>
+#include <spectral_corr/assignment.h>
+#include <spectral_corr/candidates.h>
+#include <spectral_corr/dense_map.h>
+#include <spectral_corr/eigensolver.h>
+#include <spectral_corr/exceptions.h>
+#include <spectral_corr/geodesics.h>
+#include <spectral_corr/mds.h>
+#include <spectral_corr/mesh_checks.h>
+#include <spectral_corr/orientation.h>
+#include <spectral_corr/sampling.h>
+#include <spectral_corr/types.h>
+
+#include <Spectra/MatOp/SparseSymMatProd.h>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace spectral_corr {
+
+/// Every option of the pipeline, one struct per stage.
+struct PipelineOptions {
+  GeodesicMethod geodesics = GeodesicMethod::HeatIntrinsicDelaunay;  ///< used by match()
+  /// Base vertices per shape. Ignored when radius_factor > 0.
+  int num_samples = 300;
+  /// Sampling radius as a fraction of sqrt(surface area) of each shape (0 = use num_samples).
+  double radius_factor = 0.0;
+  unsigned seed = 0;  ///< seeds the sampling start vertex
+  AlignmentOptions alignment;
+  CandidateOptions candidates;
+  AffinityOptions affinity;
+  EigenOptions eigen;
+  AssignmentOptions assignment;
+  OrientationOptions orientation;
+  DenseMapOptions dense;
+  /// Alignment hypotheses (best chamfer first) carried through the full spectral assignment;
+  /// the final one is chosen by isometric error and orientation. 1 = the paper.
+  int hypotheses = 8;
+  /// Pick the orientation-preserving solution among near-equally isometric ones (fixes
+  /// left/right flips). Off = the paper's behaviour.
+  bool prefer_orientation_preserving = true;
+  /// A hypothesis competes for orientation only if its isometric error is within this factor
+  /// of the best one.
+  double isometry_tolerance = 1.5;
+  int threads = 1;  ///< worker threads (0 = hardware concurrency)
+  /// Called with a short line at the start of each stage (progress on long work); may be empty.
+  std::function<void(const std::string&)> progress;
+};
+
+/// Per-stage wall time in seconds.
+struct StageTimings {
+  double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, dense = 0, total = 0;
+};
+
+/// What was tried for one alignment hypothesis.
+struct HypothesisReport {
+  double chamfer = 0;          ///< alignment error in normalized units
+  bool mirror = false;         ///< PCA-frame reflection
+  Eigen::Index candidates = 0; ///< |P|
+  Eigen::Index nonzeros = 0;   ///< nnz(M)
+  int eigen_iterations = 0;
+  double eigenvalue = 0;
+  size_t matched = 0;          ///< base pairs accepted by the greedy stage
+  double isometric_error = 0;  ///< mean |g_S - g_T| over matched base pairs, / sqrt(area(src))
+  double orientation = 0;      ///< orientation_agreement in [-1, 1]
+};
+
+/// The result of match().
+struct MatchResult {
+  VertexMap map;                   ///< #V(src): target vertex of each source vertex (-1: unmatched)
+  std::vector<int> base_src;       ///< matched source base vertices (vertex ids)
+  std::vector<int> base_dst;       ///< their target vertices (vertex ids)
+  std::vector<double> base_score;  ///< eigenvector entry of each matched pair
+  int num_src_samples = 0, num_dst_samples = 0;
+  double src_radius = 0, dst_radius = 0;  ///< sampling radii (mesh units)
+  std::vector<HypothesisReport> hypotheses;
+  int chosen_hypothesis = 0;       ///< index into hypotheses
+  StageTimings timings;
+  std::vector<std::string> warnings;
+};
+
+namespace detail {
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Columns `cols` of the rows: the base-to-base distance block.
+inline Eigen::MatrixXd columns(const Eigen::MatrixXd& rows, const std::vector<int>& cols) {
+  Eigen::MatrixXd out(rows.rows(), static_cast<Eigen::Index>(cols.size()));
+  for (size_t j = 0; j < cols.size(); ++j) out.col(static_cast<Eigen::Index>(j)) = rows.col(cols[j]);
+  return out;
+}
+
+/// Mean |g_S(s_k, s_l) - g_T(t_k, t_l)| over pairs of matched base vertices.
+inline double isometric_error(const BaseAssignment& a, const Eigen::MatrixXd& Ds, const Eigen::MatrixXd& Dt) {
+  double sum = 0;
+  size_t count = 0;
+  for (size_t k = 0; k < a.size(); ++k)
+    for (size_t l = k + 1; l < a.size(); ++l) {
+      sum += std::abs(Ds(a.src[k], a.src[l]) - Dt(a.dst[k], a.dst[l]));
+      ++count;
+    }
+  return count ? sum / double(count) : std::numeric_limits<double>::infinity();
+}
+
+/// Largest connected component as a #V 0/1 mask, with a warning when there is more than one.
+inline Eigen::VectorXi largest_component_mask(const Mesh& mesh, const std::string& name,
+                                              std::vector<std::string>& warnings) {
+  Eigen::VectorXi comp;
+  const int n = connected_components(mesh, comp);
+  Eigen::VectorXi mask = Eigen::VectorXi::Ones(mesh.num_vertices());
+  if (n <= 1) return mask;
+  // count only referenced vertices: an unreferenced vertex is a component of its own
+  Eigen::VectorXi used = Eigen::VectorXi::Zero(mesh.num_vertices());
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) used(mesh.F(f, c)) = 1;
+  Eigen::VectorXi size = Eigen::VectorXi::Zero(n);
+  for (Eigen::Index v = 0; v < comp.size(); ++v)
+    if (used(v)) ++size(comp(v));
+  Eigen::Index biggest;
+  size.maxCoeff(&biggest);
+  int pieces = 0;
+  for (int c = 0; c < n; ++c) pieces += size(c) > 0;
+  for (Eigen::Index v = 0; v < comp.size(); ++v) mask(v) = (comp(v) == biggest) ? 1 : 0;
+  if (pieces > 1)
+    warnings.push_back(name + " has " + std::to_string(pieces) +
+                       " connected components: sampling the largest (" + std::to_string(size(biggest)) +
+                       " vertices); vertices elsewhere are mapped through it only if reachable, else -1");
+  return mask;
+}
+}  // namespace detail
+
+/// \brief The full pipeline over caller-provided geodesic solvers.
+/// \tparam Solver  `Eigen::VectorXd distances_from(int) const`, `Eigen::Index num_vertices() const`;
+///                 distances_from must be safe to call concurrently on two different solvers
+/// \pre both meshes pass validate_mesh; solvers were built on them
+/// \throw InvalidInputError, SolverError
+template <class Solver>
+MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& dst, const Solver& dst_solver,
+                       const PipelineOptions& o) {
+  using clock = std::chrono::steady_clock;
+  const auto t_start = clock::now();
+  MatchResult out;
+  auto say = [&](const std::string& s) {
+    if (o.progress) o.progress(s);
+  };
+  const double src_area = surface_area(src), dst_area = surface_area(dst);
+  if (!(src_area > 0) || !(dst_area > 0)) throw InvalidInputError("match: a mesh has zero surface area");
+  const double src_unit = std::sqrt(src_area), dst_unit = std::sqrt(dst_area);
+
+  // 1. Even sampling on both shapes (in parallel: they are independent).
+  auto t0 = clock::now();
+  const Eigen::VectorXi src_mask = detail::largest_component_mask(src, "source mesh", out.warnings);
+  const Eigen::VectorXi dst_mask = detail::largest_component_mask(dst, "target mesh", out.warnings);
+  SamplingOptions so, to;
+  so.seed = to.seed = o.seed;
+  so.num_samples = to.num_samples = o.num_samples;
+  if (o.radius_factor > 0) {
+    so.radius = o.radius_factor * src_unit;
+    to.radius = o.radius_factor * dst_unit;
+  }
+  if (o.radius_factor <= 0) {
+    const Eigen::Index smallest = std::min(src_mask.sum(), dst_mask.sum());
+    if (o.num_samples > smallest)
+      out.warnings.push_back("requested " + std::to_string(o.num_samples) + " samples but a mesh has only " +
+                             std::to_string(smallest) + " usable vertices: using " + std::to_string(smallest));
+  }
+  say("sampling base vertices");
+  Sampling S, T;
+  const int threads = o.threads <= 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : o.threads;
+  if (threads >= 2) {
+    std::exception_ptr err;
+    std::thread worker([&] {
+      try {
+        T = even_sampling(dst_solver, to, dst_mask);
+      } catch (...) {
+        err = std::current_exception();
+      }
+    });
+    S = even_sampling(src_solver, so, src_mask);
+    worker.join();
+    if (err) std::rethrow_exception(err);
+  } else {
+    S = even_sampling(src_solver, so, src_mask);
+    T = even_sampling(dst_solver, to, dst_mask);
+  }
+  out.num_src_samples = static_cast<int>(S.base_vertices.size());
+  out.num_dst_samples = static_cast<int>(T.base_vertices.size());
+  out.src_radius = S.radius;
+  out.dst_radius = T.radius;
+  if (out.num_src_samples < 4 || out.num_dst_samples < 4)
+    throw InvalidInputError("match: fewer than 4 base vertices (source " + std::to_string(out.num_src_samples) +
+                            ", target " + std::to_string(out.num_dst_samples) + "): mesh too small");
+  out.timings.sampling = detail::seconds_since(t0);
+
+  // 2. MDS embeddings of the base-to-base distances and their alignment hypotheses.
+  t0 = clock::now();
+  say("embedding (MDS) and alignment");
+  const Eigen::MatrixXd Ds = detail::columns(S.distances, S.base_vertices);
+  const Eigen::MatrixXd Dt = detail::columns(T.distances, T.base_vertices);
+  const Eigen::MatrixXd Ds_sym = 0.5 * (Ds + Ds.transpose()), Dt_sym = 0.5 * (Dt + Dt.transpose());
+  const MdsEmbedding es = classical_mds(Ds_sym, 3), et = classical_mds(Dt_sym, 3);
+  const Alignment alignment = align_embeddings(es.points, et.points, src_unit, dst_unit, o.alignment);
+  out.timings.embedding = detail::seconds_since(t0);
+
+  // 3. Spectral assignment for each kept hypothesis.
+  t0 = clock::now();
+  // c and the locality bound are relative to the mean of the two radii, in target units:
+  // distances of the two shapes are compared after scaling the target to the source's area.
+  const double scale = o.alignment.normalize_scale ? src_unit / dst_unit : 1.0;
+  const Eigen::MatrixXd Dt_scaled = Dt_sym * scale;
+  const AffinityParameters params = resolve_affinity(o.affinity, 0.5 * (S.radius + T.radius * scale));
+  const Eigen::MatrixXd src_normals_all = vertex_normals(src), dst_normals_all = vertex_normals(dst);
+  const size_t num_h = std::min<size_t>(std::max(1, o.hypotheses), alignment.hypotheses.size());
+  std::vector<BaseAssignment> solutions;
+  for (size_t h = 0; h < num_h; ++h) {
+    say("spectral assignment, hypothesis " + std::to_string(h + 1) + "/" + std::to_string(num_h));
+    HypothesisReport rep;
+    rep.chamfer = alignment.hypotheses[h].chamfer;
+    rep.mirror = alignment.hypotheses[h].mirror;
+    const CandidateSet P = nearest_candidates(alignment.aligned_src(h), alignment.dst_points, o.candidates);
+    const Eigen::SparseMatrix<double> M = affinity_matrix(P, Ds_sym, Dt_scaled, params);
+    rep.candidates = P.size();
+    rep.nonzeros = M.nonZeros();
+    Spectra::SparseSymMatProd<double> op(M);
+    const LeadingEigen lead = leading_eigenvector(op, o.eigen);
+    rep.eigen_iterations = lead.iterations;
+    rep.eigenvalue = lead.value;
+    BaseAssignment a = greedy_assignment(P, lead.vector, out.num_src_samples, out.num_dst_samples, o.assignment);
+    rep.matched = a.size();
+    rep.isometric_error = detail::isometric_error(a, Ds_sym, Dt_scaled) / src_unit;
+    Eigen::MatrixXd sp(a.size(), 3), sn(a.size(), 3), tp(a.size(), 3), tn(a.size(), 3);
+    Eigen::MatrixXd dist(a.size(), a.size());
+    for (size_t k = 0; k < a.size(); ++k) {
+      const int vs = S.base_vertices[static_cast<size_t>(a.src[k])], vt = T.base_vertices[static_cast<size_t>(a.dst[k])];
+      sp.row(k) = src.V.row(vs);
+      sn.row(k) = src_normals_all.row(vs);
+      tp.row(k) = dst.V.row(vt);
+      tn.row(k) = dst_normals_all.row(vt);
+      for (size_t l = 0; l < a.size(); ++l) dist(k, l) = Ds_sym(a.src[k], a.src[l]);
+    }
+    rep.orientation = orientation_agreement(sp, sn, tp, tn, dist, o.orientation);
+    out.hypotheses.push_back(rep);
+    solutions.push_back(std::move(a));
+  }
+  // Choose: the lowest isometric error, unless an orientation-preserving solution is nearly as good.
+  size_t best = 0;
+  for (size_t h = 1; h < num_h; ++h)
+    if (out.hypotheses[h].isometric_error < out.hypotheses[best].isometric_error) best = h;
+  if (o.prefer_orientation_preserving && out.hypotheses[best].orientation < 0) {
+    const double bound = o.isometry_tolerance * out.hypotheses[best].isometric_error;
+    size_t alt = best;
+    for (size_t h = 0; h < num_h; ++h) {
+      const auto& r = out.hypotheses[h];
+      if (r.orientation > 0 && r.isometric_error <= bound &&
+          (alt == best || r.isometric_error < out.hypotheses[alt].isometric_error))
+        alt = h;
+    }
+    if (alt == best)
+      out.warnings.push_back("the most isometric solution reverses orientation and no orientation-preserving one "
+                             "is close: the map may be left/right flipped");
+    best = alt;
+  }
+  out.chosen_hypothesis = static_cast<int>(best);
+  const BaseAssignment& chosen = solutions[best];
+  for (size_t k = 0; k < chosen.size(); ++k) {
+    out.base_src.push_back(S.base_vertices[static_cast<size_t>(chosen.src[k])]);
+    out.base_dst.push_back(T.base_vertices[static_cast<size_t>(chosen.dst[k])]);
+    out.base_score.push_back(chosen.score[k]);
+  }
+  out.timings.assignment = detail::seconds_since(t0);
+
+  // 4. Dense extension.
+  t0 = clock::now();
+  say("dense map");
+  DenseMapOptions dopt = o.dense;
+  dopt.threads = threads;
+  // signatures compare source distances with target distances: bring the target to source scale
+  out.map = dense_map(S.distances, T.distances * scale, chosen.src, chosen.dst, T.radius * scale, dopt);
+  out.timings.dense = detail::seconds_since(t0);
+  out.timings.total = detail::seconds_since(t_start);
+  return out;
+}
+
+/// \brief Match two meshes with the CGAL geodesic solver selected by options.geodesics.
+/// Validates both meshes first (validate_mesh) and builds one solver per mesh.
+MatchResult match(const Mesh& src, const Mesh& dst, const PipelineOptions& options = {});
+
+}  // namespace spectral_corr

@@ -1,0 +1,122 @@
+#pragma once
+/// \file sampling.h
+/// \brief Even sampling of base vertices by farthest-point geodesic sampling (paper, section 4.1).
+
+#include <spectral_corr/exceptions.h>
+#include <spectral_corr/types.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace spectral_corr {
+
+/// Options of even_sampling.
+struct SamplingOptions {
+  /// Number of base vertices wanted (used when radius <= 0). Clamped to the vertex count.
+  int num_samples = 300;
+  /// Geodesic radius r: sampling stops once every vertex lies within r of a base vertex.
+  /// In mesh units; <= 0 means "use num_samples".
+  double radius = 0.0;
+  /// Seeds the choice of the start vertex (the first base vertex is the one farthest from it,
+  /// so the result hardly depends on the seed or on the vertex order).
+  unsigned seed = 0;
+};
+
+/// Result of even_sampling.
+struct Sampling {
+  std::vector<int> base_vertices;  ///< #N base vertex indices, in the order they were chosen
+  /// #N by #V geodesic distances, row i from base_vertices[i]. Every later stage reuses these rows.
+  Eigen::MatrixXd distances;
+  /// Final covering radius: max over vertices of the distance to the nearest base vertex
+  /// (base vertices are at least this far apart, up to the discretisation of the distances).
+  double radius = 0.0;
+};
+
+/// \brief Farthest-point sampling: repeatedly take the vertex farthest from all base vertices
+/// chosen so far, i.e. mark geodesic disks of radius r and seed the next one at the farthest
+/// unmarked vertex (paper 4.1). Base vertices are then at least r apart.
+///
+/// \tparam Solver  anything with `Eigen::VectorXd distances_from(int) const` and `num_vertices()`
+///                 (GeodesicSolver, or a test double)
+/// \param solver   geodesic solver of the mesh (#V vertices)
+/// \param options  count or radius, seed
+/// \param active   optional #V mask: only vertices with active(v) != 0 are eligible (e.g. the
+///                 largest connected component); empty = all
+/// \return base vertices and their distance rows (#N by #V)
+/// \throw InvalidInputError when there are no eligible vertices or the options are invalid
+template <class Solver>
+Sampling even_sampling(const Solver& solver, const SamplingOptions& options,
+                       const Eigen::VectorXi& active = Eigen::VectorXi()) {
+  const Eigen::Index nv = solver.num_vertices();
+  if (nv == 0) throw InvalidInputError("even_sampling: mesh has no vertices");
+  if (options.radius <= 0 && options.num_samples < 1)
+    throw InvalidInputError("even_sampling: num_samples must be >= 1 (got " +
+                            std::to_string(options.num_samples) + ")");
+  std::vector<int> eligible;
+  for (Eigen::Index v = 0; v < nv; ++v)
+    if (active.size() == 0 || active(v) != 0) eligible.push_back(static_cast<int>(v));
+  if (eligible.empty()) throw InvalidInputError("even_sampling: no eligible vertex");
+  const int max_count = options.radius > 0 ? static_cast<int>(eligible.size())
+                                           : std::min<int>(options.num_samples, static_cast<int>(eligible.size()));
+
+  const double inf = std::numeric_limits<double>::infinity();
+  std::mt19937 rng(options.seed);
+  const int start = eligible[std::uniform_int_distribution<size_t>(0, eligible.size() - 1)(rng)];
+
+  // nearest[v]: distance from v to the closest base vertex so far (ineligible vertices: -inf,
+  // so they are never picked).
+  Eigen::VectorXd nearest = Eigen::VectorXd::Constant(nv, -inf);
+  for (int v : eligible) nearest(v) = inf;
+  auto farthest = [&](const Eigen::VectorXd& d) {
+    // Largest finite distance among eligible vertices; ties go to the smaller index.
+    int best = -1;
+    double best_d = -inf;
+    for (int v : eligible)
+      if (std::isfinite(d(v)) && d(v) > best_d) {
+        best_d = d(v);
+        best = v;
+      }
+    return best;
+  };
+  int next = farthest(solver.distances_from(start));
+  if (next < 0) next = start;
+
+  std::vector<Eigen::VectorXd> rows;
+  Sampling out;
+  while (static_cast<int>(out.base_vertices.size()) < max_count) {
+    Eigen::VectorXd row = solver.distances_from(next);
+    out.base_vertices.push_back(next);
+    nearest = nearest.cwiseMin(row);
+    // vertices in other components stay at +inf in `row`; `nearest` handles them through min
+    rows.push_back(std::move(row));
+    // farthest vertex from the current base set; unreachable (inf) vertices are skipped, the
+    // caller restricts sampling to one component through `active`
+    int cand = -1;
+    double cand_d = -inf;
+    for (int v : eligible)
+      if (std::isfinite(nearest(v)) && nearest(v) > cand_d) {
+        cand_d = nearest(v);
+        cand = v;
+      }
+    out.radius = std::max(0.0, cand_d);
+    if (cand < 0 || cand_d <= 0.0) break;
+    if (options.radius > 0 && cand_d < options.radius) break;
+    next = cand;
+  }
+  out.distances.resize(static_cast<Eigen::Index>(rows.size()), nv);
+  for (size_t i = 0; i < rows.size(); ++i) out.distances.row(static_cast<Eigen::Index>(i)) = rows[i].transpose();
+  return out;
+}
+
+/// Radius r that gives about \p n base vertices on a surface of area \p area when disks of radius
+/// r are packed hexagonally (each base vertex owns sqrt(3)/2 r^2 of area).
+inline double radius_for_sample_count(double area, int n) {
+  return std::sqrt(2.0 * area / (std::sqrt(3.0) * std::max(1, n)));
+}
+
+}  // namespace spectral_corr

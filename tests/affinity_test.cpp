@@ -1,0 +1,78 @@
+#include <spectral_corr/affinity.h>
+
+#include <Spectra/MatOp/SparseSymMatProd.h>
+#include <catch2/catch.hpp>
+
+using namespace spectral_corr;
+
+namespace {
+struct Fixture {
+  Eigen::MatrixXd Ds, Dt;
+  CandidateSet P;
+  AffinityParameters a;
+  Fixture() {
+    srand(5);
+    const Eigen::MatrixXd X = Eigen::MatrixXd::Random(12, 3), Y = X + 0.05 * Eigen::MatrixXd::Random(12, 3);
+    Ds.resize(12, 12);
+    Dt.resize(12, 12);
+    for (int i = 0; i < 12; ++i) {
+      Ds.row(i) = (X.rowwise() - X.row(i)).rowwise().norm().transpose();
+      Dt.row(i) = (Y.rowwise() - Y.row(i)).rowwise().norm().transpose();
+    }
+    P = nearest_candidates(X, Y, CandidateOptions{3});
+    a = resolve_affinity(AffinityOptions{}, 0.2);
+  }
+};
+}  // namespace
+
+TEST_CASE("affinity matrix: symmetric, non-negative, conflicts zero, entries by equation (2)", "[affinity]") {
+  Fixture f;
+  const Eigen::MatrixXd M = Eigen::MatrixXd(affinity_matrix(f.P, f.Ds, f.Dt, f.a));
+  REQUIRE(M.rows() == f.P.size());
+  CHECK((M - M.transpose()).cwiseAbs().maxCoeff() == 0.0);
+  CHECK(M.minCoeff() >= 0.0);
+  for (Eigen::Index p = 0; p < f.P.size(); ++p)
+    for (Eigen::Index q = 0; q < f.P.size(); ++q) {
+      const bool conflict = f.P.src(p) == f.P.src(q) || f.P.dst(p) == f.P.dst(q);
+      if (conflict) {
+        CHECK(M(p, q) == 0.0);
+      } else {
+        const double expected =
+            std::max(0.0, f.a.c - std::abs(f.Ds(f.P.src(p), f.P.src(q)) - f.Dt(f.P.dst(p), f.P.dst(q))));
+        CHECK(M(p, q) == Approx(expected));
+      }
+    }
+}
+
+TEST_CASE("a locality bound makes M sparser and keeps only near source pairs", "[affinity]") {
+  Fixture f;
+  AffinityOptions o;
+  o.neighbourhood_factor = 2.0;  // 0.4 units
+  const auto a = resolve_affinity(o, 0.2);
+  const Eigen::SparseMatrix<double> full = affinity_matrix(f.P, f.Ds, f.Dt, f.a);
+  const Eigen::SparseMatrix<double> local = affinity_matrix(f.P, f.Ds, f.Dt, a);
+  CHECK(local.nonZeros() < full.nonZeros());
+  const Eigen::MatrixXd L(local);
+  for (Eigen::Index p = 0; p < f.P.size(); ++p)
+    for (Eigen::Index q = 0; q < f.P.size(); ++q)
+      if (f.Ds(f.P.src(p), f.P.src(q)) > 0.4) CHECK(L(p, q) == 0.0);
+}
+
+TEST_CASE("matrix-free affinity operator equals the sparse product", "[affinity]") {
+  Fixture f;
+  const Eigen::SparseMatrix<double> M = affinity_matrix(f.P, f.Ds, f.Dt, f.a);
+  Spectra::SparseSymMatProd<double> sparse_op(M);
+  AffinityOperator<> free_op(f.P, f.Ds, f.Dt, f.a);
+  const Eigen::VectorXd x = Eigen::VectorXd::Random(f.P.size());
+  Eigen::VectorXd y1(f.P.size()), y2(f.P.size());
+  sparse_op.perform_op(x.data(), y1.data());
+  free_op.perform_op(x.data(), y2.data());
+  CHECK((y1 - y2).norm() < 1e-12 * (1 + y1.norm()));
+}
+
+TEST_CASE("affinity options are validated", "[affinity]") {
+  CHECK_THROWS_AS(resolve_affinity(AffinityOptions{}, 0.0), InvalidInputError);
+  AffinityOptions bad;
+  bad.c_factor = -1;
+  CHECK_THROWS_AS(resolve_affinity(bad, 1.0), InvalidInputError);
+}

@@ -1,0 +1,39 @@
+#pragma once
+// Shared helpers for the tests: a Euclidean "geodesic" test double, data-folder lookup.
+#include <spectral_corr/types.h>
+
+#include <Eigen/Core>
+#include <cstdio>
+#include <string>
+#include <sys/stat.h>
+
+namespace sc_test {
+
+/// Distances = Euclidean distances between vertices: exact geodesics on a flat mesh, and a
+/// cheap, deterministic stand-in for stage tests (satisfies the Solver concept of sampling.h).
+struct EuclideanSolver {
+  explicit EuclideanSolver(const Eigen::MatrixXd& V) : V_(V) {}
+  Eigen::VectorXd distances_from(int s) const { return (V_.rowwise() - V_.row(s)).rowwise().norm(); }
+  Eigen::Index num_vertices() const { return V_.rows(); }
+  Eigen::MatrixXd V_;
+};
+
+inline bool exists(const std::string& p) {
+  struct stat st {};
+  return ::stat(p.c_str(), &st) == 0;
+}
+
+/// Path under ../shared/data, or "" when the folder is absent (tests then skip, saying so).
+inline std::string shared_data(const std::string& rel) {
+  const std::string p = std::string(SC_SHARED_DATA) + "/" + rel;
+  return exists(p) ? p : std::string();
+}
+
+}  // namespace sc_test
+
+/// Skip the rest of a test case, visibly (ctest marks "SKIPPED:" output as skipped).
+#define SC_SKIP(msg)             \
+  do {                           \
+    WARN("SKIPPED: " << msg);    \
+    return;                      \
+  } while (0)
