@@ -17,3 +17,12 @@ endfunction()
 
 # one test file per header
 sc_add_test(geodesics_test)
+sc_add_test(mds_test)
+sc_add_test(alignment_test)
+sc_add_test(knn_test)
+sc_add_test(affinity_test)
+sc_add_test(eigensolver_test)
+sc_add_test(assignment_test)
+sc_add_test(sampling_test)
+sc_add_test(dense_map_test)
+sc_add_test(orientation_test)
