@@ -1,1 +1,9 @@
 # Benchmarks: speed and memory are measured here, never in unit tests.
+
+get_filename_component(SC_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+
+# Geodesics: factorization and per-source time, heat (ID, direct) and exact. See README.md.
+add_executable(bench_geodesics bench_geodesics.cpp)
+target_link_libraries(bench_geodesics PRIVATE spectral_corr::spectral_corr ZLIB::ZLIB)
+target_compile_definitions(bench_geodesics PRIVATE SC_SHARED_DATA="${SC_SHARED_DATA}")
+target_compile_options(bench_geodesics PRIVATE -Wall -Wextra)
