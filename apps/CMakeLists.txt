@@ -11,3 +11,8 @@ add_executable(make_default_pair make_default_pair.cpp)
 target_link_libraries(make_default_pair PRIVATE spectral_corr::spectral_corr)
 
 install(TARGETS spectral_corr_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+add_executable(spectral_eval spectral_eval.cpp)
+target_link_libraries(spectral_eval PRIVATE spectral_corr::spectral_corr CLI11::CLI11)
+target_compile_options(spectral_eval PRIVATE -Wall -Wextra)
+install(TARGETS spectral_eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

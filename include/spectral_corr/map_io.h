@@ -11,6 +11,8 @@
 #include <spectral_corr/types.h>
 
 #include <cerrno>
+#include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -113,6 +115,36 @@ inline VertexMap read_vertex_map(const std::string& path, Eigen::Index expected_
     throw IoError(path + ": map has " + std::to_string(values.size()) + " entries, the source mesh has " +
                   std::to_string(expected_size) + " vertices");
   return Eigen::Map<VertexMap>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
+/// \brief Read a list of vertex indices: whitespace-separated numbers, '#' comments allowed.
+/// Numbers may be written as floats ("1.234e+03", as in KIDS symmetry files) but must be whole.
+/// \param one_based  subtract 1 from every value (.vts files and TOSCA .sym files are 1-based)
+/// \throw IoError for a missing file, a non-integer or negative value
+inline std::vector<int> read_index_list(const std::string& path, bool one_based) {
+  std::ifstream in(path);
+  if (!in) throw IoError(path + ": cannot open index file");
+  std::vector<int> out;
+  std::string line, token;
+  size_t line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream ls(line);
+    while (ls >> token) {
+      char* end = nullptr;
+      const double v = std::strtod(token.c_str(), &end);
+      if (end == token.c_str() || *end != '\0' || !(std::abs(v - std::round(v)) < 1e-6) || v > 2147483647.0)
+        throw IoError(path + ":" + std::to_string(line_no) + ": not a vertex index: '" + token + "'");
+      const long long i = std::llround(v) - (one_based ? 1 : 0);
+      if (i < 0)
+        throw IoError(path + ":" + std::to_string(line_no) + ": index " + token + " below " + (one_based ? "1" : "0") +
+                      (one_based ? " (file read as 1-based)" : ""));
+      out.push_back(static_cast<int>(i));
+    }
+  }
+  return out;
 }
 
 /// \brief Write base correspondences, one "src_vertex dst_vertex score" per line.

@@ -8,6 +8,7 @@
 #include <spectral_corr/candidates.h>
 #include <spectral_corr/dense_map.h>
 #include <spectral_corr/eigensolver.h>
+#include <spectral_corr/evaluation.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/geodesics.h>
 #include <spectral_corr/knn.h>
