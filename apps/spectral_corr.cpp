@@ -92,6 +92,8 @@ int main(int argc, char** argv) {
     if (!a.quiet) std::cerr << "[spectral_corr] " << s << "\n";
   };
   int stage = kBadInput;
+  // Errors from inside the pipeline say "source"/"target" but not which file: add the names.
+  std::string files;
   try {
     // Output paths first: a typo in -o must not cost a full run.
     stage = kOutput;
@@ -124,7 +126,9 @@ int main(int argc, char** argv) {
     if (!a.quiet) o.progress = [&](const std::string& s) { log(s); };
 
     stage = kSolver;
+    files = " (SRC " + a.src + ", DST " + a.dst + ")";
     const sc::MatchResult r = sc::match(src, dst, o);
+    files.clear();
     for (const auto& w : r.warnings) log("warning: " + w);
 
     if (a.verbose) {
@@ -173,10 +177,10 @@ int main(int argc, char** argv) {
     std::cerr << "spectral_corr: error: " << e.what() << "\n";
     return stage == kOutput ? kOutput : kBadInput;
   } catch (const sc::InvalidInputError& e) {
-    std::cerr << "spectral_corr: error: " << e.what() << "\n";
+    std::cerr << "spectral_corr: error: " << e.what() << files << "\n";
     return kBadInput;
   } catch (const sc::SolverError& e) {
-    std::cerr << "spectral_corr: numerical failure: " << e.what() << "\n";
+    std::cerr << "spectral_corr: numerical failure: " << e.what() << files << "\n";
     return kSolver;
   } catch (const std::bad_alloc&) {
     std::cerr << "spectral_corr: out of memory\n";

@@ -1,0 +1,676 @@
+// The spectral_corr CLI against bad and unusual input (issue 4): every input file is generated
+// here, in a temporary directory, and the built tool is run as a child process (fork/exec) with
+// its stderr captured. See docs/robustness.md for the table these tests pin down.
+#include <spectral_corr/mesh_io.h>
+#include <spectral_corr/procedural_meshes.h>
+
+#include <catch2/catch.hpp>
+#include <zlib.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <fcntl.h>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+namespace sc = spectral_corr;
+namespace fs = std::filesystem;
+
+namespace {
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAsan = true;  // ASan reserves terabytes of shadow memory: no RLIMIT_AS under it
+#else
+constexpr bool kAsan = false;
+#endif
+
+const std::string kCli = std::string(SC_BIN_DIR) + "/spectral_corr";
+constexpr uid_t kNobody = 65534;
+
+/// A fresh, world-accessible directory under the system temp dir, removed at the end.
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    std::string templ = (fs::temp_directory_path() / "sc_cli_bad_input_XXXXXX").string();
+    REQUIRE(::mkdtemp(templ.data()) != nullptr);
+    path = templ;
+    ::chmod(templ.c_str(), 0777);  // so that a child running as 'nobody' can use it
+  }
+  ~TempDir() {
+    std::error_code ec;
+    for (auto it = fs::recursive_directory_iterator(path, ec); !ec && it != fs::recursive_directory_iterator();
+         it.increment(ec))
+      ::chmod(it->path().c_str(), 0777);
+    fs::remove_all(path, ec);
+  }
+  std::string operator/(const std::string& name) const { return (path / name).string(); }
+};
+
+void write_file(const std::string& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  REQUIRE(out.good());
+  out.close();
+  ::chmod(path.c_str(), 0644);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+bool exists(const std::string& p) {
+  struct stat st {};
+  return ::lstat(p.c_str(), &st) == 0;
+}
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::vector<std::string> lines_of(const std::string& s) {
+  std::vector<std::string> out;
+  std::istringstream in(s);
+  std::string line;
+  while (std::getline(in, line)) out.push_back(line);
+  return out;
+}
+
+struct RunOptions {
+  uid_t as_user = 0;          ///< 0: as is; else setgid/setuid to this id in the child (needs root)
+  long vmem_kb = 0;           ///< RLIMIT_AS in KiB (ulimit -v); 0 = none; ignored under ASan
+  long cpu_seconds = 120;     ///< RLIMIT_CPU: a hang becomes SIGXCPU instead of a stuck ctest
+};
+
+struct RunResult {
+  bool exited = false;  ///< WIFEXITED
+  int code = -1;        ///< WEXITSTATUS when exited
+  int signal = 0;       ///< WTERMSIG when killed by a signal
+  std::string err;      ///< everything written to stderr
+  std::string describe() const {
+    std::ostringstream s;
+    if (exited)
+      s << "exit " << code;
+    else
+      s << "killed by signal " << signal << " (" << strsignal(signal) << ")";
+    s << ", stderr:\n" << err;
+    return s.str();
+  }
+};
+
+/// Run the CLI with \p args (argv[1..]), stdout to /dev/null, stderr captured through a file.
+RunResult run_cli(const std::vector<std::string>& args, const RunOptions& opt = {}) {
+  char err_templ[] = "/tmp/sc_cli_stderr_XXXXXX";
+  const int err_fd = ::mkstemp(err_templ);
+  REQUIRE(err_fd >= 0);
+  std::vector<std::string> argv_s = {kCli};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    ::dup2(err_fd, 2);
+    const int null_fd = ::open("/dev/null", O_WRONLY);
+    if (null_fd >= 0) ::dup2(null_fd, 1);
+    if (opt.vmem_kb > 0 && !kAsan) {
+      const rlimit lim{static_cast<rlim_t>(opt.vmem_kb) * 1024, static_cast<rlim_t>(opt.vmem_kb) * 1024};
+      ::setrlimit(RLIMIT_AS, &lim);
+    }
+    const rlimit cpu{static_cast<rlim_t>(opt.cpu_seconds), static_cast<rlim_t>(opt.cpu_seconds)};
+    ::setrlimit(RLIMIT_CPU, &cpu);
+    if (opt.as_user != 0 && (::setgid(opt.as_user) != 0 || ::setuid(opt.as_user) != 0)) ::_exit(126);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  ::close(err_fd);
+  RunResult r;
+  r.exited = WIFEXITED(status);
+  if (r.exited) r.code = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
+  r.err = read_file(err_templ);
+  ::unlink(err_templ);
+  return r;
+}
+
+// ---- mesh text ---------------------------------------------------------------------------------
+
+/// OFF text from coordinate strings (so that "nan" can be written) and index rows.
+std::string off_text(const std::vector<std::vector<std::string>>& V, const std::vector<std::vector<long long>>& F) {
+  std::ostringstream s;
+  s << "OFF\n" << V.size() << " " << F.size() << " 0\n";
+  for (const auto& v : V) s << v[0] << " " << v[1] << " " << v[2] << "\n";
+  for (const auto& f : F) {
+    s << f.size();
+    for (long long i : f) s << " " << i;
+    s << "\n";
+  }
+  return s.str();
+}
+
+std::vector<std::vector<std::string>> coords(const Eigen::MatrixXd& V) {
+  std::vector<std::vector<std::string>> out;
+  for (Eigen::Index i = 0; i < V.rows(); ++i) {
+    std::vector<std::string> row;
+    for (int c = 0; c < 3; ++c) {
+      std::ostringstream s;
+      s.precision(17);
+      s << V(i, c);
+      row.push_back(s.str());
+    }
+    out.push_back(row);
+  }
+  return out;
+}
+
+std::vector<std::vector<long long>> faces(const Eigen::MatrixXi& F) {
+  std::vector<std::vector<long long>> out;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) out.push_back({F(f, 0), F(f, 1), F(f, 2)});
+  return out;
+}
+
+template <class T>
+void append_le(std::string& s, T v) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));  // little-endian host (x86-64, aarch64)
+  s.append(b, sizeof(T));
+}
+
+std::string binary_ply(const sc::Mesh& m, long long header_vertices = -1, long long header_faces = -1) {
+  std::ostringstream h;
+  h << "ply\nformat binary_little_endian 1.0\nelement vertex "
+    << (header_vertices >= 0 ? header_vertices : m.V.rows())
+    << "\nproperty float x\nproperty float y\nproperty float z\nelement face "
+    << (header_faces >= 0 ? header_faces : m.F.rows()) << "\nproperty list uchar int vertex_indices\nend_header\n";
+  std::string s = h.str();
+  for (Eigen::Index v = 0; v < m.V.rows(); ++v)
+    for (int c = 0; c < 3; ++c) append_le(s, static_cast<float>(m.V(v, c)));
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    s.push_back(3);
+    for (int c = 0; c < 3; ++c) append_le(s, m.F(f, c));
+  }
+  return s;
+}
+
+std::string gzip(const std::string& data) {
+  z_stream zs{};
+  REQUIRE(deflateInit2(&zs, Z_BEST_COMPRESSION, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) == Z_OK);
+  std::string out(deflateBound(&zs, static_cast<uLong>(data.size())), '\0');
+  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
+  zs.avail_in = static_cast<uInt>(data.size());
+  zs.next_out = reinterpret_cast<Bytef*>(&out[0]);
+  zs.avail_out = static_cast<uInt>(out.size());
+  REQUIRE(deflate(&zs, Z_FINISH) == Z_STREAM_END);
+  out.resize(zs.total_out);
+  deflateEnd(&zs);
+  return out;
+}
+
+std::string random_bytes(size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::string s(n, '\0');
+  for (char& c : s) c = static_cast<char>(rng() & 0xff);
+  return s;
+}
+
+/// Two tetrahedra sharing vertex 0 (a non-manifold "bowtie" vertex; every edge is manifold).
+std::string bowtie_off() {
+  return off_text({{"0", "0", "0"}, {"1", "0", "0"}, {"0", "1", "0"}, {"0", "0", "1"},
+                   {"-1", "0", "0"}, {"0", "-1", "0"}, {"0", "0", "-1"}},
+                  {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}, {0, 5, 4}, {0, 4, 6}, {0, 6, 5}, {4, 5, 6}});
+}
+
+/// Moebius strip: a closed band with a half twist (non-orientable).
+std::string moebius_off(int n = 12) {
+  std::vector<std::vector<std::string>> V;
+  std::vector<std::vector<long long>> F;
+  for (int i = 0; i < n; ++i) {
+    const double t = 2 * M_PI * i / n;
+    for (double w : {-0.3, 0.3}) {
+      const double r = 1 + w * std::cos(t / 2);
+      V.push_back({std::to_string(r * std::cos(t)), std::to_string(r * std::sin(t)), std::to_string(w * std::sin(t / 2))});
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const long long a = 2 * i, b = 2 * i + 1;
+    long long c = 2 * ((i + 1) % n), d = c + 1;
+    if (i == n - 1) std::swap(c, d);  // the half twist
+    F.push_back({a, c, b});
+    F.push_back({b, c, d});
+  }
+  return off_text(V, F);
+}
+
+/// Count the data lines of a map file and check each is an index in [-1, num_dst).
+void require_full_map(const std::string& path, Eigen::Index num_src, Eigen::Index num_dst) {
+  REQUIRE(exists(path));
+  Eigen::Index data_lines = 0, matched = 0;
+  for (const auto& line : lines_of(read_file(path))) {
+    if (line.empty() || line[0] == '#') continue;
+    ++data_lines;
+    char* end = nullptr;
+    const long v = std::strtol(line.c_str(), &end, 10);
+    INFO("map line '" << line << "'");
+    REQUIRE(*end == '\0');
+    REQUIRE(v >= -1);
+    REQUIRE(v < num_dst);
+    matched += v >= 0;
+  }
+  REQUIRE(data_lines == num_src);
+  REQUIRE(matched > 0);
+}
+
+/// Exactly one line on stderr (run with -q) that names \p file and matches one of \p keywords.
+void require_one_clear_line(const RunResult& r, const std::string& file, const std::vector<std::string>& keywords) {
+  INFO(r.describe());
+  const auto lines = lines_of(r.err);
+  REQUIRE(lines.size() == 1);
+  REQUIRE(lines[0].rfind("spectral_corr: ", 0) == 0);
+  REQUIRE(lines[0].find(file) != std::string::npos);
+  const std::string l = lower(lines[0]);
+  bool named = false;
+  for (const auto& k : keywords) named = named || l.find(lower(k)) != std::string::npos;
+  INFO("expected one of the keywords in the message");
+  REQUIRE(named);
+}
+
+struct BadCase {
+  std::string name;                   ///< also the file name
+  std::string content;                ///< bytes of the file (unless special)
+  std::vector<std::string> keywords;  ///< one of them must appear in the message
+  enum Kind { File, Missing, Directory, Unreadable } kind = File;
+  int exit_code = 3;
+};
+
+std::vector<BadCase> bad_cases() {
+  const sc::Mesh sphere = sc::procedural::icosphere(1);  // 42 vertices, 80 faces
+  const auto sv = coords(sphere.V);
+  const auto sf = faces(sphere.F);
+  const std::string sphere_off = off_text(sv, sf);
+  std::vector<BadCase> c;
+  c.push_back({"missing.off", "", {"no such file", "does not exist", "cannot open", "not found"}, BadCase::Missing});
+  c.push_back({"a_directory.off", "", {"directory"}, BadCase::Directory});
+  c.push_back({"unreadable.off", sphere_off, {"permission", "cannot open", "unreadable", "cannot read"},
+               BadCase::Unreadable});
+  c.push_back({"sphere.xyz", sphere_off, {"extension"}});
+  c.push_back({"no_extension", sphere_off, {"extension"}});
+  c.push_back({"empty.off", "", {"empty"}});
+  c.push_back({"empty.ply", "", {"empty"}});
+  c.push_back({"text_garbage.off", "hello, this is not a mesh\nat all\n", {"header", "expected", "not an off", "garbled"}});
+  c.push_back({"text_garbage.obj", "hello, this is not a mesh\nat all\n", {"unknown", "expected", "no vertices", "no faces", "garbled", "line"}});
+  c.push_back({"binary_garbage.ply", random_bytes(4096, 1), {"header", "ply", "garbled"}});
+  c.push_back({"garbage_after_header.ply",
+               "ply\nformat binary_little_endian 1.0\nelement vertex 40\nproperty float x\nproperty float y\n"
+               "property float z\nelement face 80\nproperty list uchar int vertex_indices\nend_header\n" +
+                   random_bytes(1400, 2),
+               {"truncated", "index", "corner", "out of range", "outside", "list", "garbled", "size", "short", "bytes", "not finite"}});
+  c.push_back({"binary_garbage.off.gz", random_bytes(2048, 3), {"gzip", "gz", "compressed", "inflate", "zlib"}});
+  c.push_back({"truncated.off", sphere_off.substr(0, sphere_off.size() / 2), {"truncated", "end of file", "expected", "short"}});
+  {
+    const std::string ply = binary_ply(sphere);
+    c.push_back({"truncated_binary.ply", ply.substr(0, ply.size() - 100), {"truncated", "end of file", "short", "bytes"}});
+    const std::string gz = gzip(sphere_off);
+    c.push_back({"truncated.off.gz", gz.substr(0, gz.size() / 2), {"truncated", "gzip", "compressed", "inflate", "end"}});
+  }
+  c.push_back({"huge_counts.off", "OFF\n2000000000 2000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+               {"truncated", "larger", "counts", "declares", "cannot hold", "exceeds", "too many", "bytes"}});
+  c.push_back({"huge_counts_100M.off", "OFF\n100000000 200000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+               {"truncated", "larger", "counts", "declares", "cannot hold", "exceeds", "too many", "bytes"}});
+  c.push_back({"huge_counts.ply", binary_ply(sphere, 3000000000LL, 3000000000LL),
+               {"truncated", "larger", "counts", "declares", "cannot hold", "exceeds", "too many", "bytes"}});
+  {
+    auto v = sv;
+    v[5][1] = "nan";
+    c.push_back({"nan_coordinate.off", off_text(v, sf), {"finite", "nan"}});
+    v = sv;
+    v[7][2] = "inf";
+    c.push_back({"inf_coordinate.off", off_text(v, sf), {"finite", "inf"}});
+    v = sv;
+    v[7][0] = "1e400";
+    c.push_back({"overflowing_coordinate.off", off_text(v, sf), {"finite", "inf", "range", "float"}});
+  }
+  {
+    auto f = sf;
+    f[3][1] = static_cast<long long>(sphere.V.rows());
+    c.push_back({"index_out_of_range.off", off_text(sv, f), {"range", "outside", "index"}});
+    f = sf;
+    f[3][1] = -1;
+    c.push_back({"negative_index.off", off_text(sv, f), {"range", "outside", "negative", "index"}});
+    f = sf;
+    f[3][2] = f[3][0];
+    c.push_back({"repeated_vertex.off", off_text(sv, f), {"repeat"}});
+  }
+  c.push_back({"no_faces.off", off_text(sv, {}), {"no faces"}});
+  c.push_back({"single_triangle.off", off_text({{"0", "0", "0"}, {"1", "0", "0"}, {"0", "1", "0"}}, {{0, 1, 2}}),
+               {"too small", "fewer than 4", "base vertices", "vertices"}});
+  c.push_back({"all_zero_area.off",
+               off_text({{"0", "0", "0"}, {"1", "0", "0"}, {"2", "0", "0"}, {"3", "0", "0"}}, {{0, 1, 2}, {1, 2, 3}, {0, 1, 3}}),
+               {"zero area", "degenerate"}});
+  {
+    auto v = sv;
+    auto f = sf;
+    v.push_back({"3", "3", "3"});
+    f.push_back({sf[0][0], sf[0][1], static_cast<long long>(sv.size())});  // a third face on edge (f0[0], f0[1])
+    c.push_back({"non_manifold_edge.off", off_text(v, f), {"non-manifold", "manifold", "more than two"}});
+  }
+  c.push_back({"non_manifold_vertex.off", bowtie_off(), {"non-manifold", "manifold"}});
+  c.push_back({"moebius.off", moebius_off(), {"orientable"}});
+  return c;
+}
+
+/// Create the file of a case in \p dir; false (with a WARN) when the case cannot be staged here.
+std::string stage(const TempDir& dir, const BadCase& bc) {
+  const std::string path = dir / bc.name;
+  switch (bc.kind) {
+    case BadCase::Missing: break;
+    case BadCase::Directory: fs::create_directories(path); break;
+    case BadCase::File: write_file(path, bc.content); break;
+    case BadCase::Unreadable:
+      write_file(path, bc.content);
+      ::chmod(path.c_str(), 0);
+      break;
+  }
+  return path;
+}
+
+std::vector<std::string> dir_entries(const TempDir& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir.path)) out.push_back(e.path().filename().string());
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("the CLI binary exists", "[cli]") {
+  INFO(kCli);
+  REQUIRE(::access(kCli.c_str(), X_OK) == 0);
+}
+
+TEST_CASE("bad input: exit 3, one clear line naming the file, no MAP written, an existing MAP untouched",
+          "[cli][bad_input]") {
+  TempDir dir;
+  const std::string good = dir / "good.off";
+  const sc::Mesh good_mesh = sc::procedural::icosphere(2);
+  sc::write_mesh(good, good_mesh);
+  ::chmod(good.c_str(), 0644);
+  const bool root = ::geteuid() == 0;
+
+  for (const BadCase& bc : bad_cases()) {
+    for (const bool as_src : {true, false}) {
+      DYNAMIC_SECTION(bc.name << (as_src ? " as SRC" : " as DST")) {
+        const std::string bad = stage(dir, bc);
+        RunOptions opt;
+        opt.vmem_kb = 2000000;  // ulimit -v 2000000: a reader that allocates by header counts fails
+        if (bc.kind == BadCase::Unreadable && root) opt.as_user = kNobody;  // root reads mode-000 files
+        const std::string map = dir / "out.map";
+        const std::vector<std::string> before = dir_entries(dir);
+        const std::vector<std::string> args = {as_src ? bad : good, as_src ? good : bad, "-o", map, "-q", "-t", "2"};
+
+        // 1. no MAP before: none after
+        const RunResult r = run_cli(args, opt);
+        INFO(r.describe());
+        REQUIRE(r.exited);  // not a signal (abort, segfault, SIGXCPU on a hang)
+        REQUIRE(r.code == bc.exit_code);
+        require_one_clear_line(r, bad, bc.keywords);
+        REQUIRE_FALSE(exists(map));
+        REQUIRE(dir_entries(dir) == before);  // no temporary file left behind either
+
+        // 2. an existing MAP is left byte for byte
+        const std::string previous = "# a map from an earlier run\n0\n1\n2\n";
+        write_file(map, previous);
+        ::chmod(map.c_str(), 0666);
+        const RunResult r2 = run_cli(args, opt);
+        INFO(r2.describe());
+        REQUIRE(r2.exited);
+        REQUIRE(r2.code == bc.exit_code);
+        REQUIRE(read_file(map) == previous);
+        ::unlink(map.c_str());
+      }
+    }
+  }
+}
+
+TEST_CASE("unwritable output fails fast (exit 5, before any mesh is read) and leaves nothing",
+          "[cli][bad_output]") {
+  TempDir dir;
+  const std::string good = dir / "good.off";
+  sc::write_mesh(good, sc::procedural::icosphere(2));
+  ::chmod(good.c_str(), 0644);
+  fs::create_directories(dir / "readonly");
+  ::chmod((dir / "readonly").c_str(), 0555);
+  fs::create_directories(dir / "existing_dir.map");
+  const bool root = ::geteuid() == 0;
+
+  struct OutCase {
+    std::string name, output, keyword;
+    bool needs_unprivileged;
+  };
+  const std::vector<OutCase> cases = {
+      {"missing directory", dir / "no/such/dir/out.map", "does not exist", false},
+      {"parent is a file", good + "/out.map", "does not exist", false},
+      {"output is a directory", dir / "existing_dir.map", "directory", false},
+      {"read-only directory", dir / "readonly/out.map", "not writable", true},
+      {"--base-map in a missing directory", "", "does not exist", false},
+      {"--viz prefix in a missing directory", "", "does not exist", false},
+  };
+  for (const auto& oc : cases) {
+    DYNAMIC_SECTION(oc.name) {
+      RunOptions opt;
+      if (oc.needs_unprivileged && root) opt.as_user = kNobody;  // root may write anywhere
+      std::vector<std::string> args = {good, good, "-o", oc.output.empty() ? dir / "out.map" : oc.output};
+      std::string named = oc.output;
+      if (oc.name.rfind("--base-map", 0) == 0) {
+        named = dir / "nope/out.base";
+        args.insert(args.end(), {"--base-map", named});
+      } else if (oc.name.rfind("--viz", 0) == 0) {
+        named = dir / "nope/viz";
+        args.insert(args.end(), {"--viz", named});
+      }
+      const RunResult r = run_cli(args, opt);  // not quiet: the progress lines show how far it got
+      INFO(r.describe());
+      REQUIRE(r.exited);
+      REQUIRE(r.code == 5);
+      REQUIRE(r.err.find(named) != std::string::npos);
+      REQUIRE(lower(r.err).find(oc.keyword) != std::string::npos);
+      // fails before the expensive work: nothing was read, no solver built, no sampling started
+      REQUIRE(r.err.find("reading ") == std::string::npos);
+      REQUIRE(r.err.find("sampling") == std::string::npos);
+      REQUIRE_FALSE(exists(dir / "out.map"));
+    }
+  }
+}
+
+TEST_CASE("usage errors exit 2", "[cli][usage]") {
+  TempDir dir;
+  const std::string good = dir / "good.off";
+  sc::write_mesh(good, sc::procedural::icosphere(1));
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {},
+           {good},
+           {good, good},                                   // no -o
+           {good, good, "-o", dir / "m.map", "-n", "2"},   // out of range
+           {good, good, "-o", dir / "m.map", "-g", "fast"},
+           {good, good, "-o", dir / "m.map", "--bogus"}}) {
+    const RunResult r = run_cli(args);
+    INFO(r.describe());
+    REQUIRE(r.exited);
+    REQUIRE(r.code == 2);
+    REQUIRE_FALSE(exists(dir / "m.map"));
+  }
+}
+
+// ---- unusual but valid meshes: a full-length map (or a documented refusal) -------------------------
+
+namespace {
+
+/// Closed cylinder: quads around, one n-gon cap at each end (quads and polygons, no triangles).
+std::string polygon_cylinder_off(int rings, int segments) {
+  std::vector<std::vector<std::string>> V;
+  std::vector<std::vector<long long>> F;
+  for (int r = 0; r < rings; ++r)
+    for (int k = 0; k < segments; ++k) {
+      const double t = 2 * M_PI * k / segments, rad = 1.0 + 0.3 * r / rings;  // a cone-ish, asymmetric
+      V.push_back({std::to_string(rad * std::cos(t) * (1 + 0.2 * (std::sin(t) > 0))), std::to_string(rad * std::sin(t)),
+                   std::to_string(2.0 * r / (rings - 1))});
+    }
+  for (int r = 0; r + 1 < rings; ++r)
+    for (int k = 0; k < segments; ++k) {
+      const long long a = r * segments + k, b = r * segments + (k + 1) % segments;
+      F.push_back({a, b, b + segments, a + segments});
+    }
+  std::vector<long long> bottom, top;
+  for (int k = segments - 1; k >= 0; --k) bottom.push_back(k);
+  for (int k = 0; k < segments; ++k) top.push_back((rings - 1) * segments + k);
+  F.push_back(bottom);
+  F.push_back(top);
+  return off_text(V, F);
+}
+
+sc::Mesh moved(const sc::Mesh& m) {
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  return sc::procedural::rigidly_moved(m, R, Eigen::Vector3d(0.5, -1, 2));
+}
+
+sc::Mesh two_spheres() {
+  sc::Mesh a = sc::procedural::icosphere(2), b = sc::procedural::icosphere(1);
+  sc::Mesh m;
+  m.V.resize(a.V.rows() + b.V.rows(), 3);
+  m.V << a.V, (b.V * 0.5).rowwise() + Eigen::RowVector3d(3, 0, 0);
+  m.F.resize(a.F.rows() + b.F.rows(), 3);
+  m.F << a.F, b.F.array() + static_cast<int>(a.V.rows());
+  return m;
+}
+
+sc::Mesh with_unreferenced(const sc::Mesh& m, int extra) {
+  sc::Mesh out = m;
+  out.V.conservativeResize(m.V.rows() + extra, 3);
+  for (int i = 0; i < extra; ++i) out.V.row(m.V.rows() + i) = Eigen::RowVector3d(5 + i, 5, 5);
+  return out;
+}
+
+sc::Mesh open_hemisphere() {
+  const sc::Mesh s = sc::procedural::icosphere(2);
+  std::vector<int> keep;
+  for (Eigen::Index f = 0; f < s.F.rows(); ++f) {
+    const double z = (s.V.row(s.F(f, 0)) + s.V.row(s.F(f, 1)) + s.V.row(s.F(f, 2)))(2) / 3;
+    if (z > -0.2) keep.push_back(static_cast<int>(f));
+  }
+  sc::Mesh m;
+  m.V = s.V;  // vertices below become unreferenced: index-preserving
+  m.F.resize(static_cast<Eigen::Index>(keep.size()), 3);
+  for (size_t i = 0; i < keep.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = s.F.row(keep[i]);
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
+  TempDir dir;
+  struct ValidCase {
+    std::string name;
+    std::string src_text, dst_text;  ///< OFF text, or empty to use the meshes below
+    sc::Mesh src, dst;
+    std::vector<std::string> extra_args;
+    std::string expected_warning;  ///< must appear on stderr ("" = none required)
+  };
+  std::vector<ValidCase> cases;
+  {
+    const std::string cyl = polygon_cylinder_off(8, 10);
+    const sc::Mesh m = sc::read_mesh_from_memory(cyl, "cyl.off");
+    const sc::Mesh mm = moved(m);
+    cases.push_back({"quads_and_polygons", cyl, "", {}, mm, {"-n", "30"}, "fan-triangulated"});
+  }
+  {
+    const sc::Mesh m = with_unreferenced(sc::procedural::icosphere(2), 3);
+    cases.push_back({"unreferenced_vertices", "", "", m, moved(m), {"-n", "40"}, "used by no face"});
+  }
+  {
+    const sc::Mesh m = two_spheres();
+    cases.push_back({"two_components", "", "", m, moved(m), {"-n", "40"}, "connected components"});
+  }
+  {
+    const sc::Mesh g = sc::procedural::grid(14, 11, 1.3, 1.0);
+    cases.push_back({"open_grid_boundary", "", "", g, moved(g), {"-n", "40"}, ""});
+    const sc::Mesh h = open_hemisphere();
+    cases.push_back({"open_hemisphere_boundary", "", "", h, moved(h), {"-n", "40"}, ""});
+  }
+  {
+    const sc::Mesh s = sc::procedural::icosphere(1);  // 42 vertices < 300 samples (the default)
+    cases.push_back({"fewer_vertices_than_samples", "", "", s, moved(s), {}, "requested 300 samples"});
+  }
+  for (auto& vc : cases) {
+    DYNAMIC_SECTION(vc.name) {
+      const std::string src = dir / (vc.name + "_src.off"), dst = dir / (vc.name + "_dst.off"), map = dir / (vc.name + ".map");
+      if (!vc.src_text.empty())
+        write_file(src, vc.src_text);
+      else
+        sc::write_mesh(src, vc.src);
+      if (!vc.dst_text.empty())
+        write_file(dst, vc.dst_text);
+      else
+        sc::write_mesh(dst, vc.dst);
+      const sc::Mesh src_mesh = sc::read_mesh(src), dst_mesh = sc::read_mesh(dst);
+      std::vector<std::string> args = {src, dst, "-o", map, "-t", "2"};
+      args.insert(args.end(), vc.extra_args.begin(), vc.extra_args.end());
+      const RunResult r = run_cli(args);
+      INFO(r.describe());
+      REQUIRE(r.exited);
+      REQUIRE(r.code == 0);
+      if (!vc.expected_warning.empty()) REQUIRE(r.err.find(vc.expected_warning) != std::string::npos);
+      require_full_map(map, src_mesh.num_vertices(), dst_mesh.num_vertices());
+    }
+  }
+}
+
+TEST_CASE("badly scaled meshes: a correct map or exit 4, never NaN or a crash", "[cli][numerics]") {
+  TempDir dir;
+  const sc::Mesh base = sc::procedural::articulated_tube(16, 10, 0.3, -0.4);
+  for (const double scale : {1e-8, 1e8, 1e-30, 1e30}) {
+    DYNAMIC_SECTION("scale " << scale) {
+      sc::Mesh a = base, b = moved(base);
+      a.V *= scale;
+      b.V *= scale;
+      const std::string src = dir / "scaled_src.off", dst = dir / "scaled_dst.off", map = dir / "scaled.map";
+      sc::write_mesh(src, a);
+      sc::write_mesh(dst, b);
+      const RunResult r = run_cli({src, dst, "-o", map, "-n", "40", "-t", "2", "-q"});
+      INFO(r.describe());
+      REQUIRE(r.exited);
+      if (r.code == 0) {
+        require_full_map(map, a.num_vertices(), b.num_vertices());
+        // a rigidly moved copy: most vertices map to themselves (same indices)
+        Eigen::Index same = 0, i = 0;
+        for (const auto& line : lines_of(read_file(map)))
+          if (!line.empty() && line[0] != '#') same += std::stol(line) == i++;
+        INFO("identity matches " << same << " of " << a.num_vertices());
+        CHECK(same > a.num_vertices() / 2);
+      } else {
+        // a clear refusal: the tool says why
+        REQUIRE((r.code == 3 || r.code == 4));
+        REQUIRE(lines_of(r.err).size() == 1);
+        REQUIRE_FALSE(exists(map));
+      }
+      ::unlink(map.c_str());
+    }
+  }
+}

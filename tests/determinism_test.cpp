@@ -1,0 +1,120 @@
+// Same inputs, options and seed: a byte-identical MAP, across runs and across thread counts
+// (issue 4). Runs the built CLI (SC_BIN_DIR) as a child process on a generated pair.
+#include <spectral_corr/mesh_io.h>
+#include <spectral_corr/procedural_meshes.h>
+
+#include <catch2/catch.hpp>
+
+#include <cerrno>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+namespace sc = spectral_corr;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TempDir {
+  fs::path path;
+  TempDir() {
+    std::string templ = (fs::temp_directory_path() / "sc_determinism_XXXXXX").string();
+    REQUIRE(::mkdtemp(templ.data()) != nullptr);
+    path = templ;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  std::string operator/(const std::string& name) const { return (path / name).string(); }
+};
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Run the CLI quietly; returns the raw wait status.
+int run_cli(std::vector<std::string> args) {
+  args.insert(args.begin(), std::string(SC_BIN_DIR) + "/spectral_corr");
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return status;
+}
+
+void require_success(int status) {
+  REQUIRE(WIFEXITED(status));
+  REQUIRE(WEXITSTATUS(status) == 0);
+}
+
+}  // namespace
+
+TEST_CASE("same inputs and seed give a byte-identical map across runs and thread counts", "[cli][determinism]") {
+  TempDir dir;
+  const std::string src = dir / "tube_a.off", dst = dir / "tube_b.off";
+  sc::write_mesh(src, sc::procedural::articulated_tube(30, 20, 0.3, -0.4));
+  sc::write_mesh(dst, sc::procedural::articulated_tube(30, 20, -0.5, 0.6));
+  const std::vector<std::string> common = {src, dst, "-q", "-n", "120"};
+
+  auto run = [&](const std::string& name, const std::vector<std::string>& extra) {
+    std::vector<std::string> args = common;
+    args.insert(args.end(), {"-o", dir / (name + ".map"), "--base-map", dir / (name + ".base")});
+    args.insert(args.end(), extra.begin(), extra.end());
+    require_success(run_cli(args));
+    return std::make_pair(read_file(dir / (name + ".map")), read_file(dir / (name + ".base")));
+  };
+  const auto t1a = run("t1a", {"-s", "7", "-t", "1"});
+  const auto t1b = run("t1b", {"-s", "7", "-t", "1"});
+  const auto t2 = run("t2", {"-s", "7", "-t", "2"});
+  const auto t2b = run("t2b", {"-s", "7", "-t", "2"});
+
+  REQUIRE(t1a.first.size() > 1000);  // 602 lines
+  CHECK(t1a.first == t1b.first);
+  CHECK(t1a.second == t1b.second);
+  CHECK(t1a.first == t2.first);
+  CHECK(t1a.second == t2.second);
+  CHECK(t2.first == t2b.first);
+
+  // the seed matters (it picks the first base vertex): another seed still gives a full map
+  const auto s8 = run("s8", {"-s", "8", "-t", "2"});
+  CHECK(s8.first.size() > 1000);
+  CHECK(s8.first.find("seed=8") != std::string::npos);
+}
+
+TEST_CASE("determinism also holds for the exact geodesics and the paper mode", "[cli][determinism]") {
+  TempDir dir;
+  const std::string src = dir / "tube_a.off", dst = dir / "tube_b.off";
+  sc::write_mesh(src, sc::procedural::articulated_tube(16, 10, 0.3, -0.4));
+  sc::write_mesh(dst, sc::procedural::articulated_tube(16, 10, -0.5, 0.6));
+  for (const std::vector<std::string>& variant :
+       {std::vector<std::string>{"-g", "exact"}, std::vector<std::string>{"--paper"},
+        std::vector<std::string>{"-g", "heat-direct", "--neighbourhood", "3"}}) {
+    std::string maps[2];
+    for (int t = 0; t < 2; ++t) {
+      std::vector<std::string> args = {src, dst, "-q", "-n", "50", "-o", dir / "m.map", "-t", std::to_string(t + 1)};
+      args.insert(args.end(), variant.begin(), variant.end());
+      require_success(run_cli(args));
+      maps[t] = read_file(dir / "m.map");
+    }
+    INFO(variant[0]);
+    CHECK(maps[0].size() > 200);
+    CHECK(maps[0] == maps[1]);
+  }
+}
