@@ -12,6 +12,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <fcntl.h>
 #include <filesystem>
@@ -293,6 +294,24 @@ void require_one_clear_line(const RunResult& r, const std::string& file, const s
   REQUIRE(named);
 }
 
+/// With SC_ROBUSTNESS_LOG=<file> set, every run appends "case | exit | last stderr line" to it
+/// (the source of the table in docs/robustness.md).
+void log_outcome(const std::string& name, const RunResult& r, const std::string& tmp_dir,
+                 const std::string& note = "") {
+  const char* path = std::getenv("SC_ROBUSTNESS_LOG");
+  if (!path) return;
+  std::string last;
+  for (const auto& line : lines_of(r.err))  // warnings and the final line
+    if (line.find("warning") != std::string::npos || line.rfind("spectral_corr: ", 0) == 0 ||
+        line.find("wrote ") != std::string::npos || line.find("terminate") != std::string::npos)
+      last += (last.empty() ? "" : " / ") + line;
+  last += note;
+  for (size_t p; (p = last.find(tmp_dir + "/")) != std::string::npos;) last.erase(p, tmp_dir.size() + 1);
+  std::ofstream out(path, std::ios::app);
+  out << name << " | " << (r.exited ? "exit " + std::to_string(r.code) : "signal " + std::to_string(r.signal))
+      << " | " << last << "\n";
+}
+
 struct BadCase {
   std::string name;                   ///< also the file name
   std::string content;                ///< bytes of the file (unless special)
@@ -428,6 +447,7 @@ TEST_CASE("bad input: exit 3, one clear line naming the file, no MAP written, an
 
         // 1. no MAP before: none after
         const RunResult r = run_cli(args, opt);
+        log_outcome(bc.name + (as_src ? " (SRC)" : " (DST)"), r, dir.path.string());
         INFO(r.describe());
         REQUIRE(r.exited);  // not a signal (abort, segfault, SIGXCPU on a hang)
         REQUIRE(r.code == bc.exit_code);
@@ -487,6 +507,7 @@ TEST_CASE("unwritable output fails fast (exit 5, before any mesh is read) and le
         args.insert(args.end(), {"--viz", named});
       }
       const RunResult r = run_cli(args, opt);  // not quiet: the progress lines show how far it got
+      log_outcome("output: " + oc.name, r, dir.path.string());
       INFO(r.describe());
       REQUIRE(r.exited);
       REQUIRE(r.code == 5);
@@ -523,27 +544,26 @@ TEST_CASE("usage errors exit 2", "[cli][usage]") {
 
 namespace {
 
-/// Closed cylinder: quads around, one n-gon cap at each end (quads and polygons, no triangles).
-std::string polygon_cylinder_off(int rings, int segments) {
-  std::vector<std::vector<std::string>> V;
+/// The asymmetric test shape (articulated_tube, no intrinsic symmetry) as OFF text with quads
+/// between rings, a triangle fan at pole 0 and one \p segments-gon closing the last ring (the
+/// last pole is left unreferenced): quads, triangles and a polygon in one file.
+std::string polygon_tube_off(int rings, int segments) {
+  const sc::Mesh t = sc::procedural::articulated_tube(rings, segments, 0.3, -0.4);
+  const long long nv = t.V.rows();
   std::vector<std::vector<long long>> F;
-  for (int r = 0; r < rings; ++r)
-    for (int k = 0; k < segments; ++k) {
-      const double t = 2 * M_PI * k / segments, rad = 1.0 + 0.3 * r / rings;  // a cone-ish, asymmetric
-      V.push_back({std::to_string(rad * std::cos(t) * (1 + 0.2 * (std::sin(t) > 0))), std::to_string(rad * std::sin(t)),
-                   std::to_string(2.0 * r / (rings - 1))});
-    }
-  for (int r = 0; r + 1 < rings; ++r)
-    for (int k = 0; k < segments; ++k) {
-      const long long a = r * segments + k, b = r * segments + (k + 1) % segments;
+  for (int k = 0; k < segments; ++k) {
+    const int k1 = (k + 1) % segments;
+    F.push_back({0, 1 + k1, 1 + k});
+    for (int r = 0; r + 1 < rings; ++r) {
+      const long long a = 1 + r * segments + k, b = 1 + r * segments + k1;
       F.push_back({a, b, b + segments, a + segments});
     }
-  std::vector<long long> bottom, top;
-  for (int k = segments - 1; k >= 0; --k) bottom.push_back(k);
-  for (int k = 0; k < segments; ++k) top.push_back((rings - 1) * segments + k);
-  F.push_back(bottom);
-  F.push_back(top);
-  return off_text(V, F);
+  }
+  std::vector<long long> cap;
+  for (int k = 0; k < segments; ++k) cap.push_back(1 + (rings - 1) * segments + k);
+  F.push_back(cap);
+  (void)nv;
+  return off_text(coords(t.V), F);
 }
 
 sc::Mesh moved(const sc::Mesh& m) {
@@ -551,11 +571,14 @@ sc::Mesh moved(const sc::Mesh& m) {
   return sc::procedural::rigidly_moved(m, R, Eigen::Vector3d(0.5, -1, 2));
 }
 
-sc::Mesh two_spheres() {
-  sc::Mesh a = sc::procedural::icosphere(2), b = sc::procedural::icosphere(1);
+sc::Mesh small_tube() { return sc::procedural::articulated_tube(16, 10, 0.3, -0.4); }
+
+/// The tube plus a small sphere beside it: two connected components.
+sc::Mesh tube_and_sphere() {
+  const sc::Mesh a = small_tube(), b = sc::procedural::icosphere(1);
   sc::Mesh m;
   m.V.resize(a.V.rows() + b.V.rows(), 3);
-  m.V << a.V, (b.V * 0.5).rowwise() + Eigen::RowVector3d(3, 0, 0);
+  m.V << a.V, (b.V * 0.3).rowwise() + Eigen::RowVector3d(2, 3, 0);
   m.F.resize(a.F.rows() + b.F.rows(), 3);
   m.F << a.F, b.F.array() + static_cast<int>(a.V.rows());
   return m;
@@ -568,17 +591,20 @@ sc::Mesh with_unreferenced(const sc::Mesh& m, int extra) {
   return out;
 }
 
-sc::Mesh open_hemisphere() {
-  const sc::Mesh s = sc::procedural::icosphere(2);
-  std::vector<int> keep;
-  for (Eigen::Index f = 0; f < s.F.rows(); ++f) {
-    const double z = (s.V.row(s.F(f, 0)) + s.V.row(s.F(f, 1)) + s.V.row(s.F(f, 2)))(2) / 3;
-    if (z > -0.2) keep.push_back(static_cast<int>(f));
-  }
+/// The tube without its two pole vertices and their fans: open at both ends (two boundary loops).
+sc::Mesh open_tube() {
+  const sc::Mesh t = small_tube();
+  const int nv = static_cast<int>(t.V.rows());
   sc::Mesh m;
-  m.V = s.V;  // vertices below become unreferenced: index-preserving
+  m.V = t.V.middleRows(1, nv - 2);
+  std::vector<Eigen::RowVector3i> keep;
+  for (Eigen::Index f = 0; f < t.F.rows(); ++f) {
+    const Eigen::RowVector3i row = t.F.row(f);
+    if ((row.array() == 0).any() || (row.array() == nv - 1).any()) continue;
+    keep.push_back(row.array() - 1);
+  }
   m.F.resize(static_cast<Eigen::Index>(keep.size()), 3);
-  for (size_t i = 0; i < keep.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = s.F.row(keep[i]);
+  for (size_t i = 0; i < keep.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = keep[i];
   return m;
 }
 
@@ -595,28 +621,27 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
   };
   std::vector<ValidCase> cases;
   {
-    const std::string cyl = polygon_cylinder_off(8, 10);
-    const sc::Mesh m = sc::read_mesh_from_memory(cyl, "cyl.off");
-    const sc::Mesh mm = moved(m);
-    cases.push_back({"quads_and_polygons", cyl, "", {}, mm, {"-n", "30"}, "fan-triangulated"});
+    const std::string text = polygon_tube_off(16, 10);
+    const sc::Mesh m = sc::read_mesh_from_memory(text, "tube.off");
+    cases.push_back({"quads_and_polygons", text, "", {}, moved(m), {"-n", "40"}, "fan-triangulated"});
   }
   {
-    const sc::Mesh m = with_unreferenced(sc::procedural::icosphere(2), 3);
+    const sc::Mesh m = with_unreferenced(small_tube(), 3);
     cases.push_back({"unreferenced_vertices", "", "", m, moved(m), {"-n", "40"}, "used by no face"});
   }
   {
-    const sc::Mesh m = two_spheres();
+    const sc::Mesh m = tube_and_sphere();
     cases.push_back({"two_components", "", "", m, moved(m), {"-n", "40"}, "connected components"});
   }
   {
     const sc::Mesh g = sc::procedural::grid(14, 11, 1.3, 1.0);
     cases.push_back({"open_grid_boundary", "", "", g, moved(g), {"-n", "40"}, ""});
-    const sc::Mesh h = open_hemisphere();
-    cases.push_back({"open_hemisphere_boundary", "", "", h, moved(h), {"-n", "40"}, ""});
+    const sc::Mesh t = open_tube();
+    cases.push_back({"open_tube_boundary", "", "", t, moved(t), {"-n", "40"}, ""});
   }
   {
-    const sc::Mesh s = sc::procedural::icosphere(1);  // 42 vertices < 300 samples (the default)
-    cases.push_back({"fewer_vertices_than_samples", "", "", s, moved(s), {}, "requested 300 samples"});
+    const sc::Mesh t = sc::procedural::articulated_tube(6, 6, 0.3, -0.4);  // 38 vertices < 300 (the default)
+    cases.push_back({"fewer_vertices_than_samples", "", "", t, moved(t), {}, "requested 300 samples"});
   }
   for (auto& vc : cases) {
     DYNAMIC_SECTION(vc.name) {
@@ -633,11 +658,34 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
       std::vector<std::string> args = {src, dst, "-o", map, "-t", "2"};
       args.insert(args.end(), vc.extra_args.begin(), vc.extra_args.end());
       const RunResult r = run_cli(args);
+      std::ostringstream note;
+      if (exists(map)) {  // DST is a rigidly moved copy (same vertex order): count fixed points
+        Eigen::Index same = 0, unmatched = 0, i = 0;
+        for (const auto& line : lines_of(read_file(map)))
+          if (!line.empty() && line[0] != '#') {
+            const long v = std::stol(line);
+            same += v == i++;
+            unmatched += v < 0;
+          }
+        note << " [identity " << same << "/" << i << ", unmatched " << unmatched << "]";
+      }
+      log_outcome("valid: " + vc.name, r, dir.path.string(), note.str());
       INFO(r.describe());
       REQUIRE(r.exited);
       REQUIRE(r.code == 0);
       if (!vc.expected_warning.empty()) REQUIRE(r.err.find(vc.expected_warning) != std::string::npos);
       require_full_map(map, src_mesh.num_vertices(), dst_mesh.num_vertices());
+      // DST is a rigidly moved copy with the same vertex order and the shapes have no symmetry:
+      // most vertices that are matched at all must map to themselves.
+      Eigen::Index same = 0, matched = 0, i = 0;
+      for (const auto& line : lines_of(read_file(map)))
+        if (!line.empty() && line[0] != '#') {
+          const long v = std::stol(line);
+          same += v == i++;
+          matched += v >= 0;
+        }
+      INFO("identity " << same << " of " << matched << " matched vertices");
+      CHECK(same >= 0.8 * matched);
     }
   }
 }
@@ -654,6 +702,15 @@ TEST_CASE("badly scaled meshes: a correct map or exit 4, never NaN or a crash", 
       sc::write_mesh(src, a);
       sc::write_mesh(dst, b);
       const RunResult r = run_cli({src, dst, "-o", map, "-n", "40", "-t", "2", "-q"});
+      std::ostringstream name, note;
+      name << "scaled by " << scale;
+      if (exists(map)) {
+        Eigen::Index same = 0, i = 0;
+        for (const auto& line : lines_of(read_file(map)))
+          if (!line.empty() && line[0] != '#') same += std::stol(line) == i++;
+        note << " [identity " << same << "/" << i << "]";
+      }
+      log_outcome(name.str(), r, dir.path.string(), note.str());
       INFO(r.describe());
       REQUIRE(r.exited);
       if (r.code == 0) {
