@@ -90,3 +90,8 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/spectral_corrConfigVersio
 install(FILES ${PROJECT_BINARY_DIR}/spectral_corrConfig.cmake
   ${PROJECT_BINARY_DIR}/spectral_corrConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spectral_corr)
+
+# ---- libFuzzer targets (clang only; see fuzz/README.md) ------------------------------------
+if(SPECTRAL_CORR_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -478,6 +478,15 @@ PlyScan scan_ply(const Ctx& ctx, std::string_view data) {
   std::string_view line;
   std::vector<std::string_view> tok;
   if (!header_line(line) || line != "ply") ctx.io("not a PLY file: first line is not 'ply'");
+  {  // OpenMesh's PLY header parser can loop forever on odd bytes: accept plain text only
+    const std::size_t end = data.find("end_header");
+    const std::string_view header = data.substr(0, end == std::string_view::npos ? data.size() : end);
+    for (std::size_t i = 0; i < header.size(); ++i) {
+      const auto c = static_cast<unsigned char>(header[i]);
+      if (!(std::isprint(c) || c == '\n' || c == '\r' || c == '\t'))
+        ctx.io(cat("PLY header holds a non-text byte (0x", std::hex, static_cast<int>(c), std::dec, ") at offset ", i));
+    }
+  }
   std::vector<PlyElement> elements;
   bool have_format = false, ended = false, little = true;
   while (header_line(line)) {
@@ -488,7 +497,7 @@ PlyScan scan_ply(const Ctx& ctx, std::string_view data) {
       break;
     }
     if (tok[0] == "format") {
-      if (tok.size() != 3) ctx.io("bad PLY format line");
+      if (tok.size() != 3 || tok[2] != "1.0") ctx.io(cat("bad PLY format line: ", shown(line)));
       if (tok[1] == "ascii") out.binary = false;
       else if (tok[1] == "binary_little_endian") out.binary = true, little = true;
       else if (tok[1] == "binary_big_endian") out.binary = true, little = false;
