@@ -36,24 +36,28 @@ Eigen::Vector3d area_vector(const Mesh& mesh, Eigen::Index f) {
   return (b - a).cross(c - a);
 }
 
+/// The (at most two) faces incident to an undirected edge.
+struct EdgeFaces {
+  Eigen::Index face[2] = {-1, -1};
+  int count = 0;
+};
+
 /// Faces incident to each undirected edge; throws when an edge has more than two.
 /// Assumes indices are valid (checked by the caller).
-std::unordered_map<std::uint64_t, std::vector<Eigen::Index>> edge_faces(const Mesh& mesh,
-                                                                          const std::string& where) {
-  std::unordered_map<std::uint64_t, std::vector<Eigen::Index>> map;
+std::unordered_map<std::uint64_t, EdgeFaces> edge_faces(const Mesh& mesh, const std::string& where) {
+  std::unordered_map<std::uint64_t, EdgeFaces> map;
   map.reserve(static_cast<size_t>(mesh.F.rows()) * 2);
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
     for (int c = 0; c < 3; ++c) {
       const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
-      auto& list = map[edge_key(a, b)];
-      list.push_back(f);
-      if (list.size() > 2) {
+      EdgeFaces& e = map[edge_key(a, b)];
+      if (e.count == 2) {
         std::ostringstream msg;
         msg << prefix(where) << "non-manifold edge (" << std::min(a, b) << ", " << std::max(a, b)
-            << ") is shared by more than two faces (faces " << list[0] << ", " << list[1] << ", " << list[2]
-            << ")";
+            << ") is shared by more than two faces (faces " << e.face[0] << ", " << e.face[1] << ", " << f << ")";
         throw InvalidInputError(msg.str());
       }
+      e.face[e.count++] = f;
     }
   return map;
 }
@@ -187,7 +191,9 @@ Eigen::Index orient_faces_consistently(Mesh& mesh, const std::string& where) {
       component.push_back(f);
       for (int c = 0; c < 3; ++c) {
         const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
-        for (const Eigen::Index g : edges.at(edge_key(a, b))) {
+        const EdgeFaces& ef = edges.at(edge_key(a, b));
+        for (int j = 0; j < ef.count; ++j) {
+          const Eigen::Index g = ef.face[j];
           if (g == f) continue;
           // consistent neighbours traverse the shared edge in opposite directions
           const signed char want = has_directed_edge(g, a, b) ? static_cast<signed char>(1 - flip[f]) : flip[f];

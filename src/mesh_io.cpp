@@ -117,20 +117,34 @@ enum class NumberParse { ok, not_a_number, non_finite, out_of_float_range };
 NumberParse parse_double(std::string_view t, double& value) {
   std::string_view body = t;
   if (!body.empty() && (body.front() == '+' || body.front() == '-')) body.remove_prefix(1);
-  const std::string low = lower(std::string(body.substr(0, 16)));
-  if (low == "nan" || low == "inf" || low == "infinity" || low.rfind("nan(", 0) == 0) return NumberParse::non_finite;
   if (body.empty() || body.size() > 400) return NumberParse::not_a_number;
+  if (body.front() == 'n' || body.front() == 'N' || body.front() == 'i' || body.front() == 'I') {
+    const std::string low = lower(std::string(body.substr(0, 16)));
+    if (low == "nan" || low == "inf" || low == "infinity" || low.rfind("nan(", 0) == 0) return NumberParse::non_finite;
+    return NumberParse::not_a_number;
+  }
   bool digit = false;
   for (const char c : body) {
     if (std::isdigit(static_cast<unsigned char>(c))) digit = true;
     else if (c != '.' && c != 'e' && c != 'E' && c != '+' && c != '-') return NumberParse::not_a_number;
   }
   if (!digit) return NumberParse::not_a_number;
-  const std::string s(t);
-  char* end = nullptr;
-  errno = 0;
-  value = std::strtod(s.c_str(), &end);
-  if (end != s.c_str() + s.size()) return NumberParse::not_a_number;
+  // from_chars: locale-independent (strtod would follow LC_NUMERIC)
+  const char* first = t.data();
+  const char* last = t.data() + t.size();
+  if (*first == '+') ++first;
+  if (first == last || *first == '+' || (*first == '-' && t.front() == '+')) return NumberParse::not_a_number;
+  const auto r = std::from_chars(first, last, value, std::chars_format::general);
+  if (r.ptr != last) return NumberParse::not_a_number;
+  if (r.ec == std::errc::result_out_of_range) {  // overflow is non-finite, underflow is (close to) zero
+    std::int64_t exponent = 0;
+    const char* e = std::find_if(first, last, [](char c) { return c == 'e' || c == 'E'; });
+    if (e != last) std::from_chars(e + 1 + (e + 1 < last && e[1] == '+'), last, exponent);
+    if (exponent > 0) return NumberParse::non_finite;
+    value = 0.0;
+  } else if (r.ec != std::errc()) {
+    return NumberParse::not_a_number;
+  }
   if (!std::isfinite(value)) return NumberParse::non_finite;
   if (std::abs(value) > static_cast<double>(std::numeric_limits<float>::max()))
     return NumberParse::out_of_float_range;

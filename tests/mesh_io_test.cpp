@@ -259,6 +259,13 @@ TEST_CASE("inconsistent winding is repaired without changing indices", "[mesh_io
   REQUIRE(rep.reoriented_faces == ref.F.rows());
 }
 
+TEST_CASE("numbers: sign, exponent and underflow are accepted", "[mesh_io]") {
+  TempDir dir;
+  write_file(dir / "num.off", "OFF\n3 1 0\n+0.5 -2E+1 1e-400\n1 0 0\n0 1 0\n3 0 1 2\n");
+  const Mesh m = read_mesh(dir / "num.off");
+  REQUIRE(m.V.row(0) == Eigen::RowVector3d(0.5, -20.0, 0.0));
+}
+
 TEST_CASE("unreferenced vertices are kept and reported", "[mesh_io]") {
   TempDir dir;
   write_file(dir / "extra.off", "OFF\n6 1 0\n9 9 9\n0 0 0\n8 8 8\n1 0 0\n0 1 0\n7 7 7\n3 1 3 4\n");
@@ -310,6 +317,8 @@ TEST_CASE("bad input throws one clear exception naming the file", "[mesh_io]") {
                             "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
                             "0 0 0\n1 0 0\n0 1 0\n3 0 1 two\n", "not an integer");
     io_error("garbage.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nbanana\n", "unexpected STL");
+    io_error("comma.off", "OFF\n3 1 0\n0 0 1,5\n1 0 0\n0 1 0\n3 0 1 2\n", "'1,5' is not a number");
+    io_error("hex.off", "OFF\n3 1 0\n0 0 0x1p3\n1 0 0\n0 1 0\n3 0 1 2\n", "not a number");
     io_error("two_corners.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n2 0 1\n", "at least 3");
   }
   SECTION("binary garbage and truncation") {
