@@ -271,13 +271,21 @@ def summarize(recs, method):
     }
 
 
-def fmt_row(label, n, s):
-    if s is None:
-        return [label, str(n)] + ["–"] * 7
-    fail = f" ({s['failed']} failed)" if s["failed"] else ""
-    return [label, f"{s['pairs']}{fail}", str(s["incorrect"]), str(s["flips"]), f"{s['mean']:.4f}",
-            f"{s['mean_direct']:.4f}", f"{100 * s['within_025']:.1f}%", f"{s['time_median_s']:.2f}",
-            f"{s['peak_rss_mb']:.0f}"]
+def pair_cell(so, sp, f):
+    """'ours / pyFM' for one statistic (f formats a summary; '–' where a method has none)."""
+    return f"{f(so) if so else '–'} / {f(sp) if sp else '–'}"
+
+
+STATS = [
+    ("pairs", lambda s: f"{s['pairs']}" + (f" ({s['failed']} failed)" if s["failed"] else "")),
+    ("incorrect", lambda s: str(s["incorrect"])),
+    ("flips", lambda s: str(s["flips"])),
+    ("mean err, flips accepted", lambda s: f"{s['mean']:.4f}"),
+    ("mean err, direct", lambda s: f"{s['mean_direct']:.4f}"),
+    ("within 0.25", lambda s: f"{100 * s['within_025']:.1f}%"),
+    ("time/pair (s)", lambda s: f"{s['time_median_s']:.2f}"),
+    ("peak mem (MB)", lambda s: f"{s['peak_rss_mb']:.0f}"),
+]
 
 
 def md_table(header, rows):
@@ -292,68 +300,78 @@ def ratio(a, b):
 
 def write_report(args, recs, out_dir, meta, figures):
     lines = [f"# spectral_corr dataset benchmark, {meta['date']}", ""]
-    lines += [f"* Command: `{meta['command']}`",
+    lines += [f"* Command: `{meta['command']}` (started {meta['started']}, "
+              f"{meta['run_elapsed_s'] / 60:.0f} min)"
+              + (f"; report rewritten from the cached pair results with `{meta['report_command']}`"
+                 if meta.get("report_command") else ""),
               f"* Machine: {meta['machine']} ({meta['cores']} cores, **shared with other engineers' jobs**: "
               f"load average {meta['load_start']} at start, {meta['load_end']} at the end; times are noisy, "
               "compare ratios measured in the same run rather than absolute seconds)",
-              f"* spectral_corr: `{meta['spectral_corr']}` ({meta['version']}, binary built {meta['bin_time']}), "
-              f"git {meta['git']}; `--threads {args.threads}`, all other options default",
+              f"* spectral_corr: `{meta['spectral_corr']}` ({meta['version']}, binary built {meta['bin_time']} "
+              f"from the shared working tree at git {meta['git']}{meta.get('dirty', '')}); `--threads {args.threads}`, "
+              "all other options default",
               f"* Peer: pyFM (pyfmaps {meta['pyfmaps']}), WKS + orientation term + ZoomOut, "
               "setup in `bench/pyfm_match.py`",
               f"* Scorer for both: `spectral_eval` (Princeton protocol, heat geodesics on the target, error / "
               f"sqrt(area)); a pair is *incorrect* when its flip-accepted mean error > {INCORRECT}; "
-              "*flips* = pairs whose map fits the mirrored ground truth better",
-              "* Time = median wall time per pair of the whole process (reading the meshes included; "
-              f"pyFM's includes Python start-up). Pairs marked in results.json with several timings were run "
-              f"{args.repeats} times and count with their median. Peak memory = max over pairs of the child's "
-              "peak RSS (wait4 ru_maxrss).", ""]
-    header = ["class", "pairs", "incorrect", "flips", "mean err (flips accepted)", "mean err (direct)",
-              "within 0.25", "time/pair (s)", "peak mem (MB)"]
+              "*flips* = pairs whose map fits the mirrored ground truth better; *within 0.25* = fraction of "
+              "points with flip-accepted error <= 0.25, averaged over pairs",
+              "* Time = median over pairs of the wall time of the whole process (reading the meshes included; "
+              f"pyFM's includes Python start-up and imports). One pair per class of the 5k datasets ran "
+              f"spectral_corr {args.repeats} times and counts with its median (results.json has every run). "
+              "Peak memory = max over pairs of the child's peak RSS (wait4 ru_maxrss)."]
+    if meta.get("note"):
+        lines += [f"* Note: {meta['note']}"]
+    lines += [""]
     summary = {}
+    body = []
     for ds in [d for d in DATASETS if any(r["dataset"] == d for r in recs)]:
         rs = [r for r in recs if r["dataset"] == ds]
         classes = []
         for r in rs:
             if r["class"] not in classes:
                 classes.append(r["class"])
-        lines += [f"## {ds}", "", DATASET_NOTES[ds](args), ""]
-        for method, name in (("ours", "spectral_corr"), ("peer", "pyFM")):
-            have = [r for r in rs if method in r]
-            if not have:
-                lines += [f"**{name}**: not run (--no-peer).", ""]
-                continue
-            rows = [fmt_row(c, sum(1 for r in have if r["class"] == c),
-                            summarize([r for r in have if r["class"] == c], method)) for c in classes
-                    if any(r["class"] == c for r in have)]
-            tot = summarize(have, method)
-            rows.append(["**all**"] + fmt_row("", len(have), tot)[1:])
-            summary.setdefault(ds, {})[method] = tot
-            lines += [f"**{name}**", "", md_table(header, rows), ""]
-        # side by side on the pairs both ran
+        body += [f"## {ds}", "", DATASET_NOTES[ds](args), ""]
+        npeer = sum(1 for r in rs if "peer" in r)
+        if npeer < len(rs):
+            body += [f"pyFM ran on {npeer} of the {len(rs)} pairs" +
+                     (" (--no-peer)." if args.no_peer else "."), ""]
+        rows = []
+        for c in classes + [None]:
+            sub = [r for r in rs if c is None or r["class"] == c]
+            so, sp = summarize(sub, "ours"), summarize([r for r in sub if "peer" in r], "peer")
+            rows.append(["**all**" if c is None else c] + [pair_cell(so, sp, f) for _, f in STATS])
+        summary[ds] = {"ours": summarize(rs, "ours"), "peer": summarize([r for r in rs if "peer" in r], "peer")}
+        body += ["Each cell: spectral_corr / pyFM.", "", md_table(["class"] + [n for n, _ in STATS], rows), ""]
         both = [r for r in rs if ok(r.get("ours")) and ok(r.get("peer"))]
         if both:
             so, sp = summarize(both, "ours"), summarize(both, "peer")
             summary[ds]["both"] = {"pairs": len(both), "ours": so, "peer": sp}
-            lines += [f"**Side by side on the {len(both)} pairs both methods ran** (ours / pyFM; ratio = ours ÷ pyFM)",
-                      "", md_table(["", "spectral_corr", "pyFM", "ratio"], [
-                          ["incorrect pairs", str(so["incorrect"]), str(sp["incorrect"]), ""],
-                          ["flips", str(so["flips"]), str(sp["flips"]), ""],
-                          ["mean err (flips accepted)", f"{so['mean']:.4f}", f"{sp['mean']:.4f}",
-                           ratio(so["mean"], sp["mean"])],
-                          ["mean err (direct)", f"{so['mean_direct']:.4f}", f"{sp['mean_direct']:.4f}",
-                           ratio(so["mean_direct"], sp["mean_direct"])],
-                          ["within 0.25", f"{100 * so['within_025']:.1f}%", f"{100 * sp['within_025']:.1f}%", ""],
-                          ["median wall time / pair (s)", f"{so['time_median_s']:.2f}", f"{sp['time_median_s']:.2f}",
-                           ratio(so["time_median_s"], sp["time_median_s"])],
-                          ["median compute time / pair (s)", f"{so['compute_median_s']:.2f}",
-                           f"{sp['compute_median_s']:.2f}", ratio(so["compute_median_s"], sp["compute_median_s"])],
-                          ["peak memory (MB)", f"{so['peak_rss_mb']:.0f}", f"{sp['peak_rss_mb']:.0f}",
-                           ratio(so["peak_rss_mb"], sp["peak_rss_mb"])]]), ""]
-        lines += ["<details><summary>per pair</summary>", "",
-                  md_table(["pair", "#V", "ours mean", "ours direct", "ours flip", "ours s", "pyFM mean",
-                            "pyFM direct", "pyFM flip", "pyFM s"],
-                           [[f"{r['src']}→{r['dst']}", f"{r['vertices_src']}/{r['vertices_dst']}"]
-                            + cells(r.get("ours")) + cells(r.get("peer")) for r in rs]), "", "</details>", ""]
+        body += ["<details><summary>per pair</summary>", "",
+                 md_table(["pair", "#V", "ours mean", "ours direct", "ours flip", "ours s", "pyFM mean",
+                           "pyFM direct", "pyFM flip", "pyFM s"],
+                          [[f"{r['src']}→{r['dst']}", f"{r['vertices_src']}/{r['vertices_dst']}"]
+                           + cells(r.get("ours")) + cells(r.get("peer")) for r in rs]), "", "</details>", ""]
+    # summary first: one row per dataset, and the ratios on the pairs both methods ran
+    srows = []
+    for ds, s in summary.items():
+        srows.append([ds] + [pair_cell(s["ours"], s["peer"], f) for _, f in STATS])
+    lines += ["## Summary", "", "Each cell: spectral_corr / pyFM (all pairs each method ran).", "",
+              md_table(["dataset"] + [n for n, _ in STATS], srows), ""]
+    rrows = []
+    for ds, s in summary.items():
+        if "both" in s:
+            so, sp = s["both"]["ours"], s["both"]["peer"]
+            rrows.append([ds, str(s["both"]["pairs"]), ratio(so["mean"], sp["mean"]),
+                          ratio(so["mean_direct"], sp["mean_direct"]), ratio(so["time_median_s"], sp["time_median_s"]),
+                          ratio(so["compute_median_s"], sp["compute_median_s"]),
+                          ratio(so["peak_rss_mb"], sp["peak_rss_mb"])])
+    if rrows:
+        lines += ["Ratios spectral_corr ÷ pyFM on the pairs both ran (error: mean over pairs; time: median "
+                  "over pairs; compute = without I/O and start-up):", "",
+                  md_table(["dataset", "pairs", "error (flips accepted)", "error (direct)", "wall time",
+                            "compute time", "peak memory"], rrows), ""]
+    lines += body
     lines += ["## Figures", ""]
     for f, cap in figures:
         lines += [f"![{cap}]({f})", "", cap, ""]
@@ -453,6 +471,7 @@ def main():
     ap.add_argument("--bin-dir", default=os.path.join(ROOT, "build", "bin"))
     ap.add_argument("--out", help="results folder (default bench/results/<today>)")
     ap.add_argument("--fresh", action="store_true", help="ignore cached pair results in work/")
+    ap.add_argument("--note", default="", help="a line added to the report header")
     ap.add_argument("--report-only", action="store_true",
                     help="run nothing: write the report from the pair results cached in work/")
     args = ap.parse_args()
@@ -503,6 +522,16 @@ def main():
             else:
                 recs = [do_pair(args, j) for j in phase]
     elapsed = time.time() - t0
+    run_meta_path = os.path.join(args.work, "run_meta.json")
+    run_meta = {"command": "bench/run.sh " + shlex.join(sys.argv[1:]), "load_start": load_start,
+                "load_end": " ".join(f"{x:.1f}" for x in os.getloadavg()), "elapsed_s": elapsed,
+                "started": datetime.datetime.fromtimestamp(t0).isoformat(" ", "minutes")}
+    if args.report_only:
+        if os.path.exists(run_meta_path):
+            run_meta = json.load(open(run_meta_path))
+            run_meta["report_command"] = "bench/run.sh " + shlex.join(sys.argv[1:])
+    else:
+        json.dump(run_meta, open(run_meta_path, "w"))
 
     # figures
     figures = []
@@ -544,18 +573,23 @@ def main():
                              text=True).stdout.strip()
     except OSError:
         git = "?"
+    dirty = subprocess.run(["git", "-C", ROOT, "status", "--porcelain", "--untracked-files=no"],
+                           capture_output=True, text=True).stdout.strip().splitlines()
     try:
         from importlib.metadata import version
         pyfmaps = version("pyfmaps")
     except Exception:
         pyfmaps = "?"
     versions = [r["ours"].get("version") for r in recs if r.get("ours", {}).get("version")]
-    meta = {"date": date, "command": "bench/run.sh " + shlex.join(sys.argv[1:]), "machine": machine(),
-            "cores": os.cpu_count(), "load_start": load_start,
-            "load_end": " ".join(f"{x:.1f}" for x in os.getloadavg()), "spectral_corr": args.spectral_corr,
+    meta = {"date": date, "command": run_meta["command"], "machine": machine(),
+            "cores": os.cpu_count(), "load_start": run_meta["load_start"],
+            "load_end": run_meta["load_end"], "spectral_corr": args.spectral_corr,
+            "report_command": run_meta.get("report_command"), "started": run_meta.get("started"),
+            "note": args.note,
             "version": versions[0] if versions else "?",
             "bin_time": datetime.datetime.fromtimestamp(os.path.getmtime(args.spectral_corr)).isoformat(" ", "minutes"),
-            "git": git, "pyfmaps": pyfmaps, "elapsed_s": elapsed}
+            "git": git, "run_elapsed_s": run_meta["elapsed_s"], "dirty": f" + {len(dirty)} modified tracked files" if dirty else "",
+            "pyfmaps": pyfmaps}
     meta["spectral_corr"] = os.path.relpath(args.spectral_corr, ROOT)
     summary = write_report(args, recs, out_dir, meta, figures)
     for r in recs:
