@@ -242,11 +242,22 @@ struct OffScan {
   std::size_t header_vertices = 0, header_faces = 0;
 };
 
-/// Scan an ascii OFF file; also returns the text handed to OpenMesh: the same lines without
-/// comments and blank lines (OpenMesh's OFF reader misparses comment lines).
+/// Append tokens [b, e) of \p tok joined by spaces, then a newline.
+void append_tokens(std::string& out, const std::vector<std::string_view>& tok, std::size_t b, std::size_t e) {
+  for (std::size_t i = b; i < e; ++i) {
+    if (i > b) out.push_back(' ');
+    out.append(tok[i].data(), tok[i].size());
+  }
+  out.push_back('\n');
+}
+
+/// Scan an ascii OFF file; also returns the text handed to OpenMesh: a canonical plain OFF with
+/// the file's own tokens (3 per vertex line, k + 1 per face line), no comments, colors or extra
+/// values. OpenMesh's OFF reader misparses comment lines, and extra values on a face line made it
+/// grow a face without bound (found by the fuzzer).
 OffScan scan_off(const Ctx& ctx, std::string_view data, std::string& for_openmesh) {
   OffScan out;
-  Lines lines(data, true, &for_openmesh);
+  Lines lines(data, true);
   std::string_view line;
   std::vector<std::string_view> tok;
   if (!lines.next(line)) ctx.io("no OFF header (file holds only blanks or comments)");
@@ -280,6 +291,9 @@ OffScan scan_off(const Ctx& ctx, std::string_view data, std::string& for_openmes
   out.header_vertices = static_cast<std::size_t>(nv);
   out.header_faces = static_cast<std::size_t>(nf);
   out.raw.xyz.reserve(static_cast<std::size_t>(nv) * 3);
+  for_openmesh.clear();
+  for_openmesh.reserve(data.size());
+  for_openmesh += cat("OFF\n", nv, ' ', nf, " 0\n");
   for (std::int64_t v = 0; v < nv; ++v) {
     if (!lines.next(line))
       ctx.io(cat("truncated: header says ", nv, " vertices but the file ends after ", v));
@@ -289,6 +303,7 @@ OffScan scan_off(const Ctx& ctx, std::string_view data, std::string& for_openmes
     const auto vi = static_cast<std::size_t>(v);
     out.raw.add_vertex(coordinate(ctx, tok[0], vi, lines.number()), coordinate(ctx, tok[1], vi, lines.number()),
                        coordinate(ctx, tok[2], vi, lines.number()));
+    append_tokens(for_openmesh, tok, 0, 3);
   }
   out.raw.start.reserve(static_cast<std::size_t>(nf) + 1);
   for (std::int64_t f = 0; f < nf; ++f) {
@@ -308,6 +323,7 @@ OffScan scan_off(const Ctx& ctx, std::string_view data, std::string& for_openmes
                    " is not an integer (line ", lines.number(), ")"));
       out.raw.corners.push_back(idx);
     }
+    append_tokens(for_openmesh, tok, 0, static_cast<std::size_t>(k) + 1);
     out.raw.end_polygon();
     check_polygon(ctx, out.raw, static_cast<std::size_t>(f));
   }
@@ -317,8 +333,9 @@ OffScan scan_off(const Ctx& ctx, std::string_view data, std::string& for_openmes
 
 // ---- OBJ ------------------------------------------------------------------------------------
 
-/// Scan an OBJ file; also returns the text handed to OpenMesh (without mtllib/usemtl lines, so that
-/// OpenMesh never opens material files relative to the working directory).
+/// Scan an OBJ file; also returns the text handed to OpenMesh: canonical "v x y z" and "f i j k ..."
+/// lines with the file's own tokens (vertex part of each corner only, relative indices kept), so that
+/// OpenMesh never opens material files relative to the working directory nor sees odd statements.
 RawMesh scan_obj(const Ctx& ctx, std::string_view data, std::string& for_openmesh) {
   RawMesh raw;
   Lines lines(data, true);
@@ -348,6 +365,7 @@ RawMesh scan_obj(const Ctx& ctx, std::string_view data, std::string& for_openmes
       const std::size_t v = raw.num_vertices();
       raw.add_vertex(coordinate(ctx, tok[1], v, lines.number()), coordinate(ctx, tok[2], v, lines.number()),
                      coordinate(ctx, tok[3], v, lines.number()));
+      append_tokens(for_openmesh, tok, 0, 4);
       for (std::size_t k = 4; k < tok.size(); ++k) {  // optional w or colors: numeric too
         double dummy;
         if (parse_double(tok[k], dummy) != NumberParse::ok)
@@ -364,9 +382,12 @@ RawMesh scan_obj(const Ctx& ctx, std::string_view data, std::string& for_openmes
     } else if (kind == "f") {
       const std::size_t face = raw.num_polygons();
       const auto nv = static_cast<std::int64_t>(raw.num_vertices());
+      for_openmesh += 'f';
       for (std::size_t k = 1; k < tok.size(); ++k) {
         const std::string_view t = tok[k];
         const std::size_t s1 = t.find('/');
+        for_openmesh += ' ';
+        for_openmesh += t.substr(0, s1);
         raw.corners.push_back(resolve(t.substr(0, s1), nv, "vertex", face));
         if (s1 != std::string_view::npos) {
           const std::string_view rest = t.substr(s1 + 1);
@@ -380,6 +401,7 @@ RawMesh scan_obj(const Ctx& ctx, std::string_view data, std::string& for_openmes
           }
         }
       }
+      for_openmesh += '\n';
       raw.end_polygon();
       check_polygon(ctx, raw, face);
     } else if (kind == "o" || kind == "g" || kind == "s" || kind == "l" || kind == "p" || kind == "vp") {
@@ -387,8 +409,6 @@ RawMesh scan_obj(const Ctx& ctx, std::string_view data, std::string& for_openmes
     } else {
       ctx.io(cat("unexpected OBJ statement ", shown(kind), " (line ", lines.number(), ")"));
     }
-    for_openmesh.append(line.data(), line.size());
-    for_openmesh.push_back('\n');
   }
   if (raw.num_vertices() > static_cast<std::size_t>(std::numeric_limits<int>::max())) ctx.io("too many vertices");
   return raw;
