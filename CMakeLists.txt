@@ -22,6 +22,7 @@ find_package(spectra REQUIRED)
 find_package(OpenMesh REQUIRED)
 find_package(flann REQUIRED)
 find_package(CGAL REQUIRED)
+include(CGAL_Eigen3_support)  # defines CGAL::Eigen3_support (CGAL_EIGEN3_ENABLED)
 find_package(ZLIB REQUIRED)
 find_package(Threads REQUIRED)
 

@@ -27,6 +27,10 @@ struct Cli {
   unsigned seed = 0;
   int threads = 0;
   int hypotheses = 8;
+  int refine = 3;
+  int refine_neighbours = 1000;
+  bool refine_unweighted = false;
+  int dense_anchors = 16;
   bool paper_mode = false;  // no orientation preference, one hypothesis
   bool quiet = false, verbose = false;
 };
@@ -66,6 +70,13 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"heat", "heat-direct", "exact"}))->capture_default_str();
   app.add_option("--hypotheses", a.hypotheses, "alignment hypotheses carried through the assignment")
       ->check(CLI::Range(1, 48))->capture_default_str();
+  app.add_option("--refine", a.refine, "anchor refinement rounds (each costs one geodesic solve per anchor)")
+      ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--refine-neighbours", a.refine_neighbours, "anchors voting for each refined anchor")
+      ->check(CLI::Range(3, 1000))->capture_default_str();
+  app.add_flag("--refine-unweighted", a.refine_unweighted, "equal voter weights in the refinement");
+  app.add_option("--dense-anchors", a.dense_anchors, "nearest anchors in each vertex's geodesic signature")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_flag("--paper", a.paper_mode, "the paper's method: one alignment hypothesis, no orientation test");
   app.add_option("-s,--seed", a.seed, "seed of the sampling start vertex")->capture_default_str();
   app.add_option("-t,--threads", a.threads, "worker threads (0 = all cores); results do not depend on it")
@@ -122,6 +133,10 @@ int main(int argc, char** argv) {
     o.affinity.neighbourhood_factor = a.neighbourhood;
     o.hypotheses = a.paper_mode ? 1 : a.hypotheses;
     o.prefer_orientation_preserving = !a.paper_mode;
+    o.refinement.iterations = a.paper_mode ? 0 : a.refine;
+    o.refinement.neighbours = a.refine_neighbours;
+    o.refinement.inverse_distance_weights = !a.refine_unweighted;
+    o.dense.num_anchors = a.dense_anchors;
     o.threads = a.threads;
     if (!a.quiet) o.progress = [&](const std::string& s) { log(s); };
 
@@ -145,7 +160,7 @@ int main(int argc, char** argv) {
       }
       const auto& t = r.timings;
       s << "time (s): geodesic setup " << fmt(t.geodesic_setup) << ", sampling " << fmt(t.sampling) << ", MDS+align "
-        << fmt(t.embedding) << ", assignment " << fmt(t.assignment) << ", dense " << fmt(t.dense) << ", total "
+        << fmt(t.embedding) << ", assignment " << fmt(t.assignment) << ", refinement " << fmt(t.refinement) << ", dense " << fmt(t.dense) << ", total "
         << fmt(t.total);
       log(s.str());
     }
@@ -159,7 +174,8 @@ int main(int argc, char** argv) {
         "dst " + a.dst + " (" + std::to_string(dst.num_vertices()) + " vertices)",
         "options samples=" + std::to_string(a.samples) + " radius=" + fmt(a.radius, 4) + " k=" + std::to_string(a.k) +
             " c=" + fmt(a.c, 3) + " neighbourhood=" + fmt(a.neighbourhood, 2) + " geodesics=" + a.geodesics +
-            " hypotheses=" + std::to_string(o.hypotheses) + (a.paper_mode ? " paper" : "") +
+            " hypotheses=" + std::to_string(o.hypotheses) + " refine=" + std::to_string(o.refinement.iterations) +
+            " refine_neighbours=" + std::to_string(a.refine_neighbours) + " dense_anchors=" + std::to_string(a.dense_anchors) + (a.paper_mode ? " paper" : "") +
             " seed=" + std::to_string(a.seed)};
     sc::write_vertex_map(a.map_path, r.map, header);
     if (!a.base_map_path.empty())

@@ -32,3 +32,10 @@ sc_add_test(determinism_test)
 add_dependencies(determinism_test spectral_corr_cli)
 sc_add_test(mesh_io_test)
 sc_add_test(mesh_checks_test)
+sc_add_test(pipeline_test)
+sc_add_test(evaluation_test)
+
+# find_package(spectral_corr) from an outside project against the installed tree
+add_test(NAME consumer_find_package
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(consumer_find_package PROPERTIES PASS_REGULAR_EXPRESSION "consumer: mapped 162 vertices")

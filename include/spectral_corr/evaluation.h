@@ -78,8 +78,8 @@ inline void summarize(Evaluation& ev, const std::vector<double>& e) {
 ///
 /// One geodesic solve per distinct predicted target vertex (its row gives the error against
 /// both the direct and the mirrored true image). A source vertex the map leaves unmatched
-/// (-1) or sends out of range counts as the largest possible error, 1 (normalized units).
-/// Unreachable targets (another component) count as 1 too.
+/// (-1) or sends out of range counts as error 1 (normalized units), and so does a target in
+/// another connected component (infinite distance); other errors are not clipped.
 /// \tparam Solver  `Eigen::VectorXd distances_from(int) const` on the target mesh
 /// \param map           #Vs target vertex per source vertex
 /// \param gt            pairs to evaluate (indices checked against the map and the target)
@@ -121,10 +121,10 @@ Evaluation evaluate_map(const VertexMap& map, const GroundTruth& gt, const Solve
       const Eigen::VectorXd d = dst_solver.distances_from(sources[r]);
       for (size_t k : pairs_of[r]) {
         const double e = d(gt.dst[k]);
-        direct[k] = std::isfinite(e) ? std::min(1.0, e / unit) : 1.0;
+        direct[k] = std::isfinite(e) ? e / unit : 1.0;
         if (!gt.dst_sym.empty()) {
           const double es = d(gt.dst_sym[k]);
-          mirrored[k] = std::isfinite(es) ? std::min(1.0, es / unit) : 1.0;
+          mirrored[k] = std::isfinite(es) ? es / unit : 1.0;
         }
       }
     }

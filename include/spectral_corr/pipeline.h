@@ -17,6 +17,7 @@
 #include <spectral_corr/mds.h>
 #include <spectral_corr/mesh_checks.h>
 #include <spectral_corr/orientation.h>
+#include <spectral_corr/refinement.h>
 #include <spectral_corr/sampling.h>
 #include <spectral_corr/types.h>
 
@@ -24,6 +25,8 @@
 #include <chrono>
 #include <cmath>
 #include <functional>
+#include <numeric>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -44,6 +47,7 @@ struct PipelineOptions {
   EigenOptions eigen;
   AssignmentOptions assignment;
   OrientationOptions orientation;
+  RefinementOptions refinement;
   DenseMapOptions dense;
   /// Alignment hypotheses (best chamfer first) carried through the full spectral assignment;
   /// the final one is chosen by isometric error and orientation. 1 = the paper.
@@ -61,7 +65,7 @@ struct PipelineOptions {
 
 /// Per-stage wall time in seconds.
 struct StageTimings {
-  double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, dense = 0, total = 0;
+  double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, refinement = 0, dense = 0, total = 0;
 };
 
 /// What was tried for one alignment hypothesis.
@@ -101,6 +105,30 @@ inline Eigen::MatrixXd columns(const Eigen::MatrixXd& rows, const std::vector<in
   Eigen::MatrixXd out(rows.rows(), static_cast<Eigen::Index>(cols.size()));
   for (size_t j = 0; j < cols.size(); ++j) out.col(static_cast<Eigen::Index>(j)) = rows.col(cols[j]);
   return out;
+}
+
+/// Rows from several sources, computed on up to `threads` threads (Solver::distances_from is const
+/// and thread-safe). Row i is from sources[i].
+template <class Solver>
+Eigen::MatrixXd rows_from(const Solver& solver, const std::vector<int>& sources, int threads) {
+  Eigen::MatrixXd rows(static_cast<Eigen::Index>(sources.size()), solver.num_vertices());
+  std::exception_ptr err;
+  std::mutex err_mutex;
+  auto work = [&](size_t begin, size_t end) {
+    try {
+      for (size_t i = begin; i < end; ++i) rows.row(static_cast<Eigen::Index>(i)) = solver.distances_from(sources[i]).transpose();
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(err_mutex);
+      err = std::current_exception();
+    }
+  };
+  threads = std::max(1, std::min<int>(threads, static_cast<int>(sources.size())));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work, sources.size() * t / threads, sources.size() * (t + 1) / threads);
+  work(0, sources.size() / threads);
+  for (auto& th : pool) th.join();
+  if (err) std::rethrow_exception(err);
+  return rows;
 }
 
 /// Mean |g_S(s_k, s_l) - g_T(t_k, t_l)| over pairs of matched base vertices.
@@ -275,20 +303,51 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   }
   out.chosen_hypothesis = static_cast<int>(best);
   const BaseAssignment& chosen = solutions[best];
-  for (size_t k = 0; k < chosen.size(); ++k) {
-    out.base_src.push_back(S.base_vertices[static_cast<size_t>(chosen.src[k])]);
-    out.base_dst.push_back(T.base_vertices[static_cast<size_t>(chosen.dst[k])]);
-    out.base_score.push_back(chosen.score[k]);
-  }
   out.timings.assignment = detail::seconds_since(t0);
 
-  // 4. Dense extension.
+  // 4. Anchor refinement: move the target anchors off the base-vertex grid (refinement.h).
+  t0 = clock::now();
+  const size_t m = chosen.size();
+  std::vector<int> anchor_src(m), anchor_dst(m);
+  Eigen::MatrixXd src_rows(static_cast<Eigen::Index>(m), src.num_vertices());
+  Eigen::MatrixXd dst_rows(static_cast<Eigen::Index>(m), dst.num_vertices());
+  for (size_t k = 0; k < m; ++k) {
+    anchor_src[k] = S.base_vertices[static_cast<size_t>(chosen.src[k])];
+    anchor_dst[k] = T.base_vertices[static_cast<size_t>(chosen.dst[k])];
+    src_rows.row(static_cast<Eigen::Index>(k)) = S.distances.row(chosen.src[k]);
+    dst_rows.row(static_cast<Eigen::Index>(k)) = T.distances.row(chosen.dst[k]) * scale;
+  }
+  for (int it = 0; it < o.refinement.iterations; ++it) {
+    say("refining anchors, round " + std::to_string(it + 1) + "/" + std::to_string(o.refinement.iterations));
+    const std::vector<int> moved =
+        refine_anchor_images(src_rows, anchor_src, dst_rows, anchor_dst, T.radius * scale, o.refinement);
+    std::vector<int> changed;
+    for (size_t k = 0; k < m; ++k)
+      if (moved[k] != anchor_dst[k]) changed.push_back(static_cast<int>(k));
+    if (changed.empty()) break;
+    std::vector<int> sources;
+    for (int k : changed) sources.push_back(moved[static_cast<size_t>(k)]);
+    const Eigen::MatrixXd fresh = detail::rows_from(dst_solver, sources, threads);
+    for (size_t i = 0; i < changed.size(); ++i) {
+      dst_rows.row(changed[i]) = fresh.row(static_cast<Eigen::Index>(i)) * scale;
+      anchor_dst[static_cast<size_t>(changed[i])] = moved[static_cast<size_t>(changed[i])];
+    }
+  }
+  for (size_t k = 0; k < m; ++k) {
+    out.base_src.push_back(anchor_src[k]);
+    out.base_dst.push_back(anchor_dst[k]);
+    out.base_score.push_back(chosen.score[k]);
+  }
+  out.timings.refinement = detail::seconds_since(t0);
+
+  // 5. Dense extension.
   t0 = clock::now();
   say("dense map");
   DenseMapOptions dopt = o.dense;
   dopt.threads = threads;
-  // signatures compare source distances with target distances: bring the target to source scale
-  out.map = dense_map(S.distances, T.distances * scale, chosen.src, chosen.dst, T.radius * scale, dopt);
+  std::vector<int> identity(m);
+  std::iota(identity.begin(), identity.end(), 0);
+  out.map = dense_map(src_rows, dst_rows, identity, identity, T.radius * scale, dopt);
   out.timings.dense = detail::seconds_since(t0);
   out.timings.total = detail::seconds_since(t_start);
   return out;

@@ -76,8 +76,8 @@ inline Mesh grid(int nx, int ny, double width = 1.0, double height = 1.0) {
 
 /// \brief Closed tube along x from 0 to \p length with a pole vertex capping each end.
 ///
-/// The radius varies along the tube (thicker at x = 0) and the cross-section is an ellipse
-/// with a bump on the +y side, so the shape has no intrinsic symmetry and a unique ground truth.
+/// The radius varies along the tube (thicker at x = 0), the cross-section is an ellipse, and
+/// three bumps at different positions and angles leave the shape with no intrinsic symmetry.
 /// \param rings     number of cross-section rings (>= 3)
 /// \param segments  vertices per ring (>= 3)
 /// Vertex order: ring-major (ring r, segment k at 1 + r·segments + k), pole 0 at x = 0, last pole at x = length.
@@ -97,10 +97,14 @@ inline Mesh tube(int rings, int segments, double length = 4.0) {
     const double rad = radius(u);
     for (int k = 0; k < segments; ++k) {
       const double phi = 2 * pi * k / segments;
-      // elliptic cross-section (1.0 by 0.7) plus a bump around phi = pi/2 in the front half only
-      const double bump = (u < 0.5) ? 0.35 * std::exp(-std::pow((phi - pi / 2) / 0.5, 2)) *
-                                          std::exp(-std::pow((u - 0.25) / 0.08, 2))
-                                    : 0.0;
+      // elliptic cross-section (1.0 by 0.7) plus three bumps at different places and angles:
+      // they break the tube's rotational and mirror symmetries (a unique ground truth)
+      double bump = 0.0;
+      const double bumps[3][3] = {{0.22, pi / 2, 0.9}, {0.52, 0.0, 0.7}, {0.80, 4 * pi / 3, 0.8}};  // u, phi, height
+      for (const auto& b : bumps) {
+        double dphi = std::remainder(phi - b[1], 2 * pi);
+        bump += b[2] * std::exp(-std::pow(dphi / 0.6, 2)) * std::exp(-std::pow((u - b[0]) / 0.06, 2));
+      }
       m.V.row(1 + r * segments + k) << u * length, (1.0 + bump) * rad * std::cos(phi),
           0.7 * (1.0 + bump) * rad * std::sin(phi);
     }
@@ -161,6 +165,50 @@ inline Mesh articulated_tube(int rings, int segments, double angle1, double angl
   m = bend(m, 0.68 * length, 0.08 * length, angle2);
   // a second joint bends about the z axis too, applied in the frame of the first segment
   m = bend(m, 0.36 * length, 0.08 * length, angle1);
+  return m;
+}
+
+/// Rotate every vertex (used by the generators below).
+inline Mesh rigidly_moved_impl(const Mesh& mesh, const Eigen::Matrix3d& R) {
+  Mesh out = mesh;
+  out.V = mesh.V * R.transpose();
+  return out;
+}
+
+/// \brief A sphere with four limb-like lobes of different lengths in asymmetric directions:
+/// no intrinsic symmetry, so the ground truth of a self-match is unique.
+/// #V = 10·4^s + 2 (2562 for s = 4). Vertex order = procedural::icosphere(s).
+inline Mesh lobed_blob(int subdivisions) {
+  Mesh m = icosphere(subdivisions);
+  const Eigen::Vector3d dirs[4] = {Eigen::Vector3d(1, 0.1, 0).normalized(), Eigen::Vector3d(-0.3, 1, 0.2).normalized(),
+                                   Eigen::Vector3d(-0.5, -0.6, 0.7).normalized(),
+                                   Eigen::Vector3d(0.2, -0.3, -1).normalized()};
+  const double lengths[4] = {1.6, 1.1, 0.8, 1.3}, widths[4] = {0.45, 0.5, 0.55, 0.4};
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+    const Eigen::Vector3d x = m.V.row(i).transpose();
+    double r = 1.0;
+    for (int l = 0; l < 4; ++l) {
+      const double angle = std::acos(std::max(-1.0, std::min(1.0, x.dot(dirs[l]))));
+      r += lengths[l] * std::exp(-std::pow(angle / widths[l], 2));
+    }
+    m.V.row(i) = (r * x).transpose();
+  }
+  return m;
+}
+
+/// \brief The bundled default pair's shape: lobed_blob with its two longest lobes bent at a
+/// joint by the given angles (radians), a near-isometric change of pose.
+inline Mesh articulated_blob(int subdivisions, double angle1, double angle2) {
+  Mesh m = lobed_blob(subdivisions);
+  const Eigen::Vector3d lobe_dirs[2] = {Eigen::Vector3d(1, 0.1, 0).normalized(), Eigen::Vector3d(0.2, -0.3, -1).normalized()};
+  const double angles[2] = {angle1, angle2};
+  for (int l = 0; l < 2; ++l) {
+    // frame whose x axis is the lobe: bend() works along x
+    const Eigen::Matrix3d R = Eigen::Quaterniond::FromTwoVectors(lobe_dirs[l], Eigen::Vector3d::UnitX()).toRotationMatrix();
+    Mesh local = rigidly_moved_impl(m, R);
+    local = bend(local, 1.55, 0.25, angles[l]);
+    m = rigidly_moved_impl(local, R.transpose());
+  }
   return m;
 }
 

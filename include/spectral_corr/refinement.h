@@ -1,0 +1,97 @@
+#pragma once
+/// \file refinement.h
+/// \brief Anchor refinement: move each matched target anchor off the coarse base-vertex grid
+/// to the vertex that best agrees with its neighbours' distances (geodesic multilateration).
+///
+/// After the spectral assignment, a source base vertex s_k is matched to a target *base
+/// vertex* t_k, which lies anywhere within the target's sampling radius r of the true image
+/// (the two samplings are independent). That offset, about r/2 on average, would bound the
+/// accuracy of every later stage. The true image w of s_k satisfies
+/// g_T(t_l, w) ≈ g_S(s_l, s_k) for the neighbouring anchors l; the offsets of the neighbours
+/// are independent, so the least-squares solution over many of them is far more accurate than
+/// any single anchor. Each round needs one new geodesic row per anchor (from its new image);
+/// the source side needs none.
+
+#include <spectral_corr/exceptions.h>
+#include <spectral_corr/types.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+namespace spectral_corr {
+
+/// Options of refine_anchor_images.
+struct RefinementOptions {
+  int iterations = 3;          ///< refinement rounds (each computes one target row per anchor); 0 = off
+  int neighbours = 1000;       ///< nearest anchors (source geodesic distance) voting for each anchor; clamped to all
+  /// Weight each voter by 1 / (d^2 + r^2), d its source distance: isometric distortion grows with
+  /// distance, so this is the inverse variance, and far voters still pin down a global slide
+  /// that near voters cannot see.
+  bool inverse_distance_weights = true;
+  double search_factor = 1.5;  ///< the new image lies within search_factor * r of the current one
+};
+
+/// \brief One refinement round.
+/// \param anchor_src_rows  #m by #Vs source geodesic rows of the anchors (row k from source anchor k)
+/// \param anchor_src_vertex #m source vertex of each anchor (to read anchor-to-anchor distances)
+/// \param anchor_dst_rows  #m by #Vt target geodesic rows from the current anchor images
+/// \param anchor_dst_vertex #m current target vertex of each anchor
+/// \param dst_radius       target sampling radius (same units as the rows)
+/// \return #m new target vertex per anchor
+inline std::vector<int> refine_anchor_images(const Eigen::MatrixXd& anchor_src_rows,
+                                             const std::vector<int>& anchor_src_vertex,
+                                             const Eigen::MatrixXd& anchor_dst_rows,
+                                             const std::vector<int>& anchor_dst_vertex, double dst_radius,
+                                             const RefinementOptions& options = {}) {
+  const Eigen::Index m = anchor_src_rows.rows(), nvt = anchor_dst_rows.cols();
+  if (m != static_cast<Eigen::Index>(anchor_src_vertex.size()) || m != anchor_dst_rows.rows() ||
+      m != static_cast<Eigen::Index>(anchor_dst_vertex.size()))
+    throw InvalidInputError("refine_anchor_images: anchor lists differ in length");
+  std::vector<int> out(anchor_dst_vertex);
+  if (m < 4) return out;
+  const int nn = static_cast<int>(std::min<Eigen::Index>(options.neighbours, m - 1));
+  const double search = options.search_factor * dst_radius;
+  // anchor-to-anchor source distances (symmetrised: heat distances are not exactly symmetric)
+  Eigen::MatrixXd A(m, m);
+  for (Eigen::Index k = 0; k < m; ++k)
+    for (Eigen::Index l = 0; l < m; ++l) A(k, l) = anchor_src_rows(k, anchor_src_vertex[static_cast<size_t>(l)]);
+  A = 0.5 * (A + A.transpose()).eval();
+  std::vector<int> order(static_cast<size_t>(m));
+  for (Eigen::Index k = 0; k < m; ++k) {
+    std::iota(order.begin(), order.end(), 0);
+    std::partial_sort(order.begin(), order.begin() + nn + 1, order.end(), [&](int x, int y) {
+      return A(k, x) < A(k, y) || (A(k, x) == A(k, y) && x < y);
+    });
+    std::vector<int> voters;
+    std::vector<double> weight;
+    for (int i = 0; i <= nn && static_cast<int>(voters.size()) < nn; ++i)
+      if (order[static_cast<size_t>(i)] != k) {
+        const int l = order[static_cast<size_t>(i)];
+        voters.push_back(l);
+        weight.push_back(options.inverse_distance_weights ? 1.0 / (A(k, l) * A(k, l) + dst_radius * dst_radius) : 1.0);
+      }
+    double best = std::numeric_limits<double>::infinity();
+    int best_w = anchor_dst_vertex[static_cast<size_t>(k)];
+    for (Eigen::Index w = 0; w < nvt; ++w) {
+      if (!(anchor_dst_rows(k, w) <= search)) continue;
+      double cost = 0;
+      for (size_t i = 0; i < voters.size(); ++i) {
+        const double d = A(k, voters[i]) - anchor_dst_rows(voters[i], w);
+        cost += weight[i] * d * d;
+        if (cost >= best) break;
+      }
+      if (cost < best) {
+        best = cost;
+        best_w = static_cast<int>(w);
+      }
+    }
+    out[static_cast<size_t>(k)] = best_w;
+  }
+  return out;
+}
+
+}  // namespace spectral_corr

@@ -1,0 +1,108 @@
+#include <spectral_corr/evaluation.h>
+#include <spectral_corr/map_io.h>
+#include <spectral_corr/mesh_io.h>
+#include <spectral_corr/pipeline.h>
+#include <spectral_corr/procedural_meshes.h>
+
+#include <catch2/catch.hpp>
+#include <random>
+
+#include "test_helpers.h"
+
+using namespace spectral_corr;
+
+namespace {
+PipelineOptions small_options() {
+  PipelineOptions o;
+  o.num_samples = 150;
+  o.threads = 2;
+  return o;
+}
+double mean_identity_error(const Mesh& dst, const VertexMap& map) {
+  const GeodesicSolver solver(dst);
+  return evaluate_map(map, identity_ground_truth(map.size()), solver, surface_area(dst), 2).mean;
+}
+}  // namespace
+
+TEST_CASE("a mesh matched to a rigidly moved, vertex-permuted copy recovers the permutation", "[pipeline]") {
+  const Mesh a = procedural::articulated_blob(4, 0.4, -0.3);
+  Eigen::VectorXi perm(a.num_vertices());
+  std::iota(perm.data(), perm.data() + perm.size(), 0);
+  std::mt19937 rng(9);
+  std::shuffle(perm.data(), perm.data() + perm.size(), rng);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(2.0, Eigen::Vector3d(1, -1, 0.5).normalized()).toRotationMatrix();
+  const Mesh b = procedural::permuted(procedural::rigidly_moved(a, R, Eigen::Vector3d(3, 1, -2)), perm);
+  PipelineOptions o = small_options();
+  o.num_samples = 300;
+  const MatchResult r = match(a, b, o);
+  REQUIRE(r.map.size() == a.num_vertices());
+  // b's vertex i is a's vertex perm(i): the right image of a's vertex v is inverse(v)
+  Eigen::VectorXi inverse(perm.size());
+  for (Eigen::Index i = 0; i < perm.size(); ++i) inverse(perm(i)) = static_cast<int>(i);
+  VertexMap back(r.map.size());  // compose with the permutation: the identity if perfect
+  for (Eigen::Index v = 0; v < r.map.size(); ++v) back(v) = perm(r.map(v));
+  const GeodesicSolver solver(a);
+  const Evaluation ev = evaluate_map(back, identity_ground_truth(a.num_vertices()), solver, surface_area(a), 2);
+  INFO("mean error " << ev.mean << ", within 0.05: " << ev.within_005);
+  // the two samplings differ (vertex order changes the start vertex), so recovery is to within
+  // a fraction of the sampling radius (~0.04 sqrt(area) at 300 samples), not always exact
+  CHECK(ev.mean < 0.03);
+  CHECK(ev.within_005 > 0.9);
+  CHECK(ev.within_025 == 1.0);
+}
+
+TEST_CASE("two poses of an articulated shape are matched accurately", "[pipeline]") {
+  const Mesh a = procedural::articulated_blob(4, 0.2, -0.1);
+  const Mesh b = procedural::articulated_blob(4, -0.9, 0.8);
+  const MatchResult r = match(a, b, small_options());
+  REQUIRE(r.map.size() == a.num_vertices());
+  CHECK(r.map.minCoeff() >= 0);
+  CHECK(r.map.maxCoeff() < b.num_vertices());
+  const double err = mean_identity_error(b, r.map);
+  INFO("mean geodesic error " << err);
+  CHECK(err < 0.05);
+  CHECK(r.num_src_samples == 150);
+  CHECK(r.base_src.size() == r.base_dst.size());
+  CHECK(r.base_src.size() > 100);
+}
+
+TEST_CASE("the pipeline is deterministic and does not depend on the thread count", "[pipeline]") {
+  const Mesh a = procedural::articulated_blob(3, 0.3, -0.2);
+  const Mesh b = procedural::articulated_blob(3, -0.5, 0.4);
+  PipelineOptions o = small_options();
+  o.num_samples = 50;
+  const MatchResult r1 = match(a, b, o);
+  o.threads = 1;
+  const MatchResult r2 = match(a, b, o);
+  CHECK((r1.map.array() == r2.map.array()).all());
+  CHECK(r1.base_dst == r2.base_dst);
+}
+
+TEST_CASE("TOSCA 5k regression pairs: correct, not flipped, accurate", "[pipeline][data]") {
+  const std::string root = sc_test::shared_data("tosca_r5k");
+  if (root.empty()) SC_SKIP("../shared/data/tosca_r5k not found");
+  for (const auto& pair : std::vector<std::pair<std::string, std::string>>{{"cat0", "cat1"}, {"centaur0", "centaur1"}}) {
+    const Mesh a = read_mesh(root + "/meshes/" + pair.first + ".off.gz");
+    const Mesh b = read_mesh(root + "/meshes/" + pair.second + ".off.gz");
+    PipelineOptions o;
+    o.threads = 2;
+    const MatchResult r = match(a, b, o);
+    GroundTruth gt;
+    gt.src = read_index_list(root + "/corres/" + pair.first + ".vts", true);
+    gt.dst = read_index_list(root + "/corres/" + pair.second + ".vts", true);
+    gt.dst_sym = read_index_list(root + "/corres/" + pair.second + ".sym.vts", true);
+    const GeodesicSolver solver(b);
+    // a fixed subset keeps the test fast
+    GroundTruth sub;
+    for (size_t k = 0; k < gt.size(); k += 10) {
+      sub.src.push_back(gt.src[k]);
+      sub.dst.push_back(gt.dst[k]);
+      sub.dst_sym.push_back(gt.dst_sym[k]);
+    }
+    const Evaluation ev = evaluate_map(r.map, sub, solver, surface_area(b), 2);
+    INFO(pair.first << " -> " << pair.second << ": mean " << ev.mean << ", direct " << ev.mean_direct
+                    << ", mirrored " << ev.mean_mirrored);
+    CHECK_FALSE(ev.flipped);
+    CHECK(ev.mean < 0.06);
+  }
+}
