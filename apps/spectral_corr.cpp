@@ -31,6 +31,7 @@ struct Cli {
   int refine_neighbours = 1000;
   bool refine_unweighted = false;
   int dense_anchors = 16;
+  int orient_neighbours = 6, orient_skip = 0;
   bool paper_mode = false;  // no orientation preference, one hypothesis
   bool quiet = false, verbose = false;
 };
@@ -77,6 +78,10 @@ int main(int argc, char** argv) {
   app.add_flag("--refine-unweighted", a.refine_unweighted, "equal voter weights in the refinement");
   app.add_option("--dense-anchors", a.dense_anchors, "nearest anchors in each vertex's geodesic signature")
       ->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option("--orient-neighbours", a.orient_neighbours, "anchors forming triangles in the orientation vote")
+      ->check(CLI::Range(2, 100))->capture_default_str();
+  app.add_option("--orient-skip", a.orient_skip, "nearest anchors skipped in the orientation vote")
+      ->check(CLI::Range(0, 100))->capture_default_str();
   app.add_flag("--paper", a.paper_mode, "the paper's method: one alignment hypothesis, no orientation test");
   app.add_option("-s,--seed", a.seed, "seed of the sampling start vertex")->capture_default_str();
   app.add_option("-t,--threads", a.threads, "worker threads (0 = all cores); results do not depend on it")
@@ -137,6 +142,8 @@ int main(int argc, char** argv) {
     o.refinement.neighbours = a.refine_neighbours;
     o.refinement.inverse_distance_weights = !a.refine_unweighted;
     o.dense.num_anchors = a.dense_anchors;
+    o.orientation.neighbours = a.orient_neighbours;
+    o.orientation.skip = a.orient_skip;
     o.threads = a.threads;
     if (!a.quiet) o.progress = [&](const std::string& s) { log(s); };
 
@@ -153,10 +160,12 @@ int main(int argc, char** argv) {
       for (size_t h = 0; h < r.hypotheses.size(); ++h) {
         const auto& hr = r.hypotheses[h];
         s << "  hypothesis " << h + 1 << (static_cast<int>(h) == r.chosen_hypothesis ? " (chosen)" : "")
-          << ": chamfer " << fmt(hr.chamfer, 4) << (hr.mirror ? " mirror" : "") << ", |P| " << hr.candidates
+          << (hr.symmetry_composed ? ": composed with the source's symmetry"
+                                   : ": chamfer " + fmt(hr.chamfer, 4) + (hr.mirror ? " mirror" : ""))
+          << ", |P| " << hr.candidates
           << ", nnz(M) " << hr.nonzeros << " (" << fmt(100.0 * hr.nonzeros / double(hr.candidates * hr.candidates), 1)
           << "%), Lanczos restarts " << hr.eigen_iterations << ", matched " << hr.matched << ", isometric error "
-          << fmt(hr.isometric_error, 4) << ", orientation " << fmt(hr.orientation, 2) << "\n";
+          << fmt(hr.isometric_error, 4) << ", consistency " << fmt(hr.consistency, 4) << ", orientation " << fmt(hr.orientation, 2) << "\n";
       }
       const auto& t = r.timings;
       s << "time (s): geodesic setup " << fmt(t.geodesic_setup) << ", sampling " << fmt(t.sampling) << ", MDS+align "
@@ -175,7 +184,8 @@ int main(int argc, char** argv) {
         "options samples=" + std::to_string(a.samples) + " radius=" + fmt(a.radius, 4) + " k=" + std::to_string(a.k) +
             " c=" + fmt(a.c, 3) + " neighbourhood=" + fmt(a.neighbourhood, 2) + " geodesics=" + a.geodesics +
             " hypotheses=" + std::to_string(o.hypotheses) + " refine=" + std::to_string(o.refinement.iterations) +
-            " refine_neighbours=" + std::to_string(a.refine_neighbours) + " dense_anchors=" + std::to_string(a.dense_anchors) + (a.paper_mode ? " paper" : "") +
+            " refine_neighbours=" + std::to_string(a.refine_neighbours) + " dense_anchors=" + std::to_string(a.dense_anchors) +
+            " orient=" + std::to_string(a.orient_neighbours) + "/" + std::to_string(a.orient_skip) + (a.paper_mode ? " paper" : "") +
             " seed=" + std::to_string(a.seed)};
     sc::write_vertex_map(a.map_path, r.map, header);
     if (!a.base_map_path.empty())

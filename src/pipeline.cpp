@@ -15,22 +15,9 @@ MatchResult match(const Mesh& src, const Mesh& dst, const PipelineOptions& optio
   std::unique_ptr<GeodesicSolver> src_solver, dst_solver;
   const int threads =
       options.threads <= 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : options.threads;
-  if (threads >= 2) {
-    std::exception_ptr err;
-    std::thread worker([&] {
-      try {
-        dst_solver = std::make_unique<GeodesicSolver>(dst, options.geodesics);
-      } catch (...) {
-        err = std::current_exception();
-      }
-    });
-    src_solver = std::make_unique<GeodesicSolver>(src, options.geodesics);
-    worker.join();
-    if (err) std::rethrow_exception(err);
-  } else {
-    src_solver = std::make_unique<GeodesicSolver>(src, options.geodesics);
-    dst_solver = std::make_unique<GeodesicSolver>(dst, options.geodesics);
-  }
+  detail::run_both(
+      threads >= 2, [&] { src_solver = std::make_unique<GeodesicSolver>(src, options.geodesics); },
+      [&] { dst_solver = std::make_unique<GeodesicSolver>(dst, options.geodesics); });
   const double setup = detail::seconds_since(t0);
   MatchResult result = match_with(src, *src_solver, dst, *dst_solver, options);
   result.timings.geodesic_setup = setup;

@@ -10,7 +10,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <exception>
 #include <map>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -116,7 +118,10 @@ Evaluation evaluate_map(const VertexMap& map, const GroundTruth& gt, const Solve
     const int p = map(gt.src[k]);
     if (p >= 0 && p < nt) pairs_of[row_of[p]].push_back(k);
   }
+  std::exception_ptr err;
+  std::mutex err_mutex;
   auto work = [&](size_t begin, size_t end) {
+    try {
     for (size_t r = begin; r < end; ++r) {
       const Eigen::VectorXd d = dst_solver.distances_from(sources[r]);
       for (size_t k : pairs_of[r]) {
@@ -128,12 +133,17 @@ Evaluation evaluate_map(const VertexMap& map, const GroundTruth& gt, const Solve
         }
       }
     }
+    } catch (...) {  // rethrown after the join: an exception escaping a thread would terminate
+      std::lock_guard<std::mutex> lock(err_mutex);
+      err = std::current_exception();
+    }
   };
   threads = std::max(1, std::min<int>(threads, static_cast<int>(std::max<size_t>(1, sources.size()))));
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t)
     pool.emplace_back(work, sources.size() * t / threads, sources.size() * (t + 1) / threads);
   for (auto& th : pool) th.join();
+  if (err) std::rethrow_exception(err);
 
   Evaluation ev;
   Evaluation d_only;

@@ -23,7 +23,10 @@ namespace spectral_corr {
 
 /// Options of orientation_agreement.
 struct OrientationOptions {
-  int neighbours = 6;  ///< nearest matched anchors (geodesically) forming triangles with each anchor
+  int neighbours = 6;  ///< matched anchors (geodesically nearest after `skip`) forming triangles with each anchor
+  /// Skip this many nearest anchors: triangles a few sampling radii wide are less sensitive to
+  /// the anchors' offsets (up to one radius before refinement) than the smallest ones.
+  int skip = 0;
 };
 
 /// \brief Weighted vote in [-1, 1]: +1 all local triangles keep their orientation, -1 all are mirrored.
@@ -37,7 +40,8 @@ inline double orientation_agreement(const Eigen::MatrixXd& src_points, const Eig
                                     const Eigen::MatrixXd& src_dist, const OrientationOptions& options = {}) {
   const Eigen::Index m = src_points.rows();
   if (m < 3) return 0.0;
-  const int nn = static_cast<int>(std::min<Eigen::Index>(options.neighbours, m - 1));
+  const int skip = static_cast<int>(std::max<Eigen::Index>(0, std::min<Eigen::Index>(options.skip, m - 3)));
+  const int nn = static_cast<int>(std::min<Eigen::Index>(options.neighbours + skip, m - 1));
   double agree = 0.0, total = 0.0;
   std::vector<int> order(static_cast<size_t>(m));
   auto triple = [](const Eigen::MatrixXd& P, const Eigen::MatrixXd& N, Eigen::Index a, Eigen::Index b, Eigen::Index c) {
@@ -50,7 +54,7 @@ inline double orientation_agreement(const Eigen::MatrixXd& src_points, const Eig
     std::partial_sort(order.begin(), order.begin() + nn + 1, order.end(), [&](int x, int y) {
       return src_dist(a, x) < src_dist(a, y) || (src_dist(a, x) == src_dist(a, y) && x < y);
     });
-    for (int i = 0; i <= nn; ++i)
+    for (int i = 1 + skip; i <= nn; ++i)
       for (int j = i + 1; j <= nn; ++j) {
         const int b = order[static_cast<size_t>(i)], c = order[static_cast<size_t>(j)];
         if (b == a || c == a) continue;

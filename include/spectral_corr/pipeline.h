@@ -55,9 +55,9 @@ struct PipelineOptions {
   /// Pick the orientation-preserving solution among near-equally isometric ones (fixes
   /// left/right flips). Off = the paper's behaviour.
   bool prefer_orientation_preserving = true;
-  /// A hypothesis competes for orientation only if its isometric error is within this factor
-  /// of the best one.
-  double isometry_tolerance = 1.5;
+  /// A hypothesis competes for orientation only if its consistency score is at least the best
+  /// one's divided by this factor.
+  double isometry_tolerance = 1.25;
   int threads = 1;  ///< worker threads (0 = hardware concurrency)
   /// Called with a short line at the start of each stage (progress on long work); may be empty.
   std::function<void(const std::string&)> progress;
@@ -79,6 +79,11 @@ struct HypothesisReport {
   size_t matched = 0;          ///< base pairs accepted by the greedy stage
   double isometric_error = 0;  ///< mean |g_S - g_T| over matched base pairs, / sqrt(area(src))
   double orientation = 0;      ///< orientation_agreement in [-1, 1]
+  /// x^T M x / (N_src^2 c) for the binary assignment x: the objective the spectral method
+  /// maximizes, normalized by the best possible (every source base vertex matched, all pairs
+  /// perfectly isometric). Unlike the mean error it rewards matching many vertices consistently.
+  double consistency = 0;
+  bool symmetry_composed = false;  ///< built from a reversed solution and the source's symmetry
 };
 
 /// The result of match().
@@ -105,6 +110,34 @@ inline Eigen::MatrixXd columns(const Eigen::MatrixXd& rows, const std::vector<in
   Eigen::MatrixXd out(rows.rows(), static_cast<Eigen::Index>(cols.size()));
   for (size_t j = 0; j < cols.size(); ++j) out.col(static_cast<Eigen::Index>(j)) = rows.col(cols[j]);
   return out;
+}
+
+/// Run two independent jobs, side by side when `parallel`; always joins, then rethrows the
+/// first exception (a std::thread left joinable would terminate the process).
+template <class F1, class F2>
+void run_both(bool parallel, F1&& first, F2&& second) {
+  if (!parallel) {
+    first();
+    second();
+    return;
+  }
+  std::exception_ptr err_second;
+  std::thread worker([&] {
+    try {
+      second();
+    } catch (...) {
+      err_second = std::current_exception();
+    }
+  });
+  std::exception_ptr err_first;
+  try {
+    first();
+  } catch (...) {
+    err_first = std::current_exception();
+  }
+  worker.join();
+  if (err_first) std::rethrow_exception(err_first);
+  if (err_second) std::rethrow_exception(err_second);
 }
 
 /// Rows from several sources, computed on up to `threads` threads (Solver::distances_from is const
@@ -141,6 +174,16 @@ inline double isometric_error(const BaseAssignment& a, const Eigen::MatrixXd& Ds
       ++count;
     }
   return count ? sum / double(count) : std::numeric_limits<double>::infinity();
+}
+
+/// Sum over pairs of matched base vertices of max(0, c - |g_S - g_T|), divided by (num_src^2 c).
+inline double consistency_score(const BaseAssignment& a, const Eigen::MatrixXd& Ds, const Eigen::MatrixXd& Dt,
+                                double c, int num_src) {
+  double sum = 0;
+  for (size_t k = 0; k < a.size(); ++k)
+    for (size_t l = 0; l < a.size(); ++l)
+      if (k != l) sum += std::max(0.0, c - std::abs(Ds(a.src[k], a.src[l]) - Dt(a.dst[k], a.dst[l])));
+  return sum / (double(num_src) * num_src * c);
 }
 
 /// Largest connected component as a #V 0/1 mask, with a warning when there is more than one.
@@ -208,22 +251,9 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   say("sampling base vertices");
   Sampling S, T;
   const int threads = o.threads <= 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : o.threads;
-  if (threads >= 2) {
-    std::exception_ptr err;
-    std::thread worker([&] {
-      try {
-        T = even_sampling(dst_solver, to, dst_mask);
-      } catch (...) {
-        err = std::current_exception();
-      }
-    });
-    S = even_sampling(src_solver, so, src_mask);
-    worker.join();
-    if (err) std::rethrow_exception(err);
-  } else {
-    S = even_sampling(src_solver, so, src_mask);
-    T = even_sampling(dst_solver, to, dst_mask);
-  }
+  detail::run_both(
+      threads >= 2, [&] { S = even_sampling(src_solver, so, src_mask); },
+      [&] { T = even_sampling(dst_solver, to, dst_mask); });
   out.num_src_samples = static_cast<int>(S.base_vertices.size());
   out.num_dst_samples = static_cast<int>(T.base_vertices.size());
   out.src_radius = S.radius;
@@ -253,47 +283,124 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   const Eigen::MatrixXd src_normals_all = vertex_normals(src), dst_normals_all = vertex_normals(dst);
   const size_t num_h = std::min<size_t>(std::max(1, o.hypotheses), alignment.hypotheses.size());
   std::vector<BaseAssignment> solutions;
-  for (size_t h = 0; h < num_h; ++h) {
-    say("spectral assignment, hypothesis " + std::to_string(h + 1) + "/" + std::to_string(num_h));
-    HypothesisReport rep;
-    rep.chamfer = alignment.hypotheses[h].chamfer;
-    rep.mirror = alignment.hypotheses[h].mirror;
-    const CandidateSet P = nearest_candidates(alignment.aligned_src(h), alignment.dst_points, o.candidates);
-    const Eigen::SparseMatrix<double> M = affinity_matrix(P, Ds_sym, Dt_scaled, params);
+
+  // Spectral assignment of one candidate set between shape A and shape B (base-vertex lists,
+  // base-to-base distances, positions and normals), with its isometric and orientation scores.
+  struct Side {
+    const Mesh* mesh;
+    const std::vector<int>* base;
+    const Eigen::MatrixXd* D;
+    const Eigen::MatrixXd* normals;
+  };
+  auto assign = [&](const CandidateSet& P, const Side& A, const Side& B, HypothesisReport& rep) {
+    const Eigen::SparseMatrix<double> M = affinity_matrix(P, *A.D, *B.D, params);
     rep.candidates = P.size();
     rep.nonzeros = M.nonZeros();
     Spectra::SparseSymMatProd<double> op(M);
     const LeadingEigen lead = leading_eigenvector(op, o.eigen);
     rep.eigen_iterations = lead.iterations;
     rep.eigenvalue = lead.value;
-    BaseAssignment a = greedy_assignment(P, lead.vector, out.num_src_samples, out.num_dst_samples, o.assignment);
+    BaseAssignment a = greedy_assignment(P, lead.vector, static_cast<int>(A.base->size()),
+                                         static_cast<int>(B.base->size()), o.assignment);
     rep.matched = a.size();
-    rep.isometric_error = detail::isometric_error(a, Ds_sym, Dt_scaled) / src_unit;
-    Eigen::MatrixXd sp(a.size(), 3), sn(a.size(), 3), tp(a.size(), 3), tn(a.size(), 3);
+    rep.isometric_error = detail::isometric_error(a, *A.D, *B.D) / src_unit;
+    rep.consistency = detail::consistency_score(a, *A.D, *B.D, params.c, static_cast<int>(A.base->size()));
+    Eigen::MatrixXd ap(a.size(), 3), an(a.size(), 3), bp(a.size(), 3), bn(a.size(), 3);
     Eigen::MatrixXd dist(a.size(), a.size());
     for (size_t k = 0; k < a.size(); ++k) {
-      const int vs = S.base_vertices[static_cast<size_t>(a.src[k])], vt = T.base_vertices[static_cast<size_t>(a.dst[k])];
-      sp.row(k) = src.V.row(vs);
-      sn.row(k) = src_normals_all.row(vs);
-      tp.row(k) = dst.V.row(vt);
-      tn.row(k) = dst_normals_all.row(vt);
-      for (size_t l = 0; l < a.size(); ++l) dist(k, l) = Ds_sym(a.src[k], a.src[l]);
+      const int va = (*A.base)[static_cast<size_t>(a.src[k])], vb = (*B.base)[static_cast<size_t>(a.dst[k])];
+      ap.row(k) = A.mesh->V.row(va);
+      an.row(k) = A.normals->row(va);
+      bp.row(k) = B.mesh->V.row(vb);
+      bn.row(k) = B.normals->row(vb);
+      for (size_t l = 0; l < a.size(); ++l) dist(k, l) = (*A.D)(a.src[k], a.src[l]);
     }
-    rep.orientation = orientation_agreement(sp, sn, tp, tn, dist, o.orientation);
+    rep.orientation = orientation_agreement(ap, an, bp, bn, dist, o.orientation);
+    return a;
+  };
+  const Side src_side{&src, &S.base_vertices, &Ds_sym, &src_normals_all};
+  const Side dst_side{&dst, &T.base_vertices, &Dt_scaled, &dst_normals_all};
+
+  for (size_t h = 0; h < num_h; ++h) {
+    say("spectral assignment, hypothesis " + std::to_string(h + 1) + "/" + std::to_string(num_h));
+    HypothesisReport rep;
+    rep.chamfer = alignment.hypotheses[h].chamfer;
+    rep.mirror = alignment.hypotheses[h].mirror;
+    const CandidateSet P = nearest_candidates(alignment.aligned_src(h), alignment.dst_points, o.candidates);
+    solutions.push_back(assign(P, src_side, dst_side, rep));
     out.hypotheses.push_back(rep);
-    solutions.push_back(std::move(a));
+  }
+  auto most_isometric = [&]() {
+    size_t b = 0;
+    for (size_t h = 1; h < out.hypotheses.size(); ++h)
+      if (out.hypotheses[h].consistency > out.hypotheses[b].consistency) b = h;
+    return b;
+  };
+  size_t best = most_isometric();
+
+  // The most isometric solution reverses orientation: it is the left/right mirror of the right
+  // one. Build the right one as (that solution) o (the source's own intrinsic symmetry sigma):
+  // sigma is the most isometric orientation-reversing self-map of the source, found by the same
+  // spectral assignment from the source to itself (no new geodesic solve), and its composition
+  // seeds a fresh candidate set around the mirrored targets.
+  if (o.prefer_orientation_preserving && out.hypotheses[best].orientation < 0) {
+    say("orientation reversed: composing with the source's intrinsic symmetry");
+    const Alignment self = align_embeddings(es.points, es.points, src_unit, src_unit, o.alignment);
+    BaseAssignment sigma;
+    double sigma_error = std::numeric_limits<double>::infinity();
+    size_t tried = 0;
+    for (size_t h = 0; h < self.hypotheses.size() && tried < num_h; ++h) {
+      if (self.hypotheses[h].chamfer < 1e-12) continue;  // the identity
+      ++tried;
+      HypothesisReport rep;
+      const CandidateSet P = nearest_candidates(self.aligned_src(h), self.dst_points, o.candidates);
+      BaseAssignment a = assign(P, src_side, src_side, rep);
+      if (rep.orientation < 0 && -rep.consistency < sigma_error) {
+        sigma_error = -rep.consistency;
+        sigma = std::move(a);
+      }
+    }
+    if (sigma.size() > 0) {
+      const BaseAssignment& phi = solutions[best];
+      std::vector<int> image(static_cast<size_t>(out.num_src_samples), -1);  // phi on source base indices
+      for (size_t k = 0; k < phi.size(); ++k) image[static_cast<size_t>(phi.src[k])] = phi.dst[k];
+      // candidates of source base i: the K target base vertices nearest (geodesically) to phi(sigma(i))
+      const int k = std::max(1, std::min(o.candidates.k, out.num_dst_samples));
+      std::vector<int> ps, pd;
+      std::vector<int> order(static_cast<size_t>(out.num_dst_samples));
+      for (size_t q = 0; q < sigma.size(); ++q) {
+        const int j = image[static_cast<size_t>(sigma.dst[q])];
+        if (j < 0) continue;
+        std::iota(order.begin(), order.end(), 0);
+        std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](int x, int y) {
+          return Dt_scaled(j, x) < Dt_scaled(j, y) || (Dt_scaled(j, x) == Dt_scaled(j, y) && x < y);
+        });
+        for (int c = 0; c < k; ++c) {
+          ps.push_back(sigma.src[q]);
+          pd.push_back(order[static_cast<size_t>(c)]);
+        }
+      }
+      if (!ps.empty()) {
+        CandidateSet P;
+        P.src = Eigen::Map<Eigen::VectorXi>(ps.data(), static_cast<Eigen::Index>(ps.size()));
+        P.dst = Eigen::Map<Eigen::VectorXi>(pd.data(), static_cast<Eigen::Index>(pd.size()));
+        HypothesisReport rep;
+        rep.chamfer = std::numeric_limits<double>::quiet_NaN();  // not from an alignment
+        rep.symmetry_composed = true;
+        solutions.push_back(assign(P, src_side, dst_side, rep));
+        out.hypotheses.push_back(rep);
+      }
+    }
   }
   // Choose: the lowest isometric error, unless an orientation-preserving solution is nearly as good.
-  size_t best = 0;
-  for (size_t h = 1; h < num_h; ++h)
-    if (out.hypotheses[h].isometric_error < out.hypotheses[best].isometric_error) best = h;
+  best = most_isometric();
   if (o.prefer_orientation_preserving && out.hypotheses[best].orientation < 0) {
-    const double bound = o.isometry_tolerance * out.hypotheses[best].isometric_error;
+    const double bound = out.hypotheses[best].consistency / o.isometry_tolerance;
     size_t alt = best;
-    for (size_t h = 0; h < num_h; ++h) {
+    for (size_t h = 0; h < out.hypotheses.size(); ++h) {
       const auto& r = out.hypotheses[h];
-      if (r.orientation > 0 && r.isometric_error <= bound &&
-          (alt == best || r.isometric_error < out.hypotheses[alt].isometric_error))
+      if (r.orientation > 0 && r.consistency >= bound &&
+          (alt == best || r.consistency > out.hypotheses[alt].consistency))
         alt = h;
     }
     if (alt == best)

@@ -34,6 +34,7 @@ struct Sampling {
   Eigen::MatrixXd distances;
   /// Final covering radius: max over vertices of the distance to the nearest base vertex
   /// (base vertices are at least this far apart, up to the discretisation of the distances).
+  /// When every vertex is a base vertex, the mean distance to the nearest other base vertex.
   double radius = 0.0;
 };
 
@@ -110,6 +111,18 @@ Sampling even_sampling(const Solver& solver, const SamplingOptions& options,
   }
   out.distances.resize(static_cast<Eigen::Index>(rows.size()), nv);
   for (size_t i = 0; i < rows.size(); ++i) out.distances.row(static_cast<Eigen::Index>(i)) = rows[i].transpose();
+  if (out.radius <= 0 && out.base_vertices.size() >= 2) {
+    // every eligible vertex is a base vertex (covering radius 0): report the mean spacing instead,
+    // the length scale later stages need
+    double sum = 0;
+    for (size_t i = 0; i < out.base_vertices.size(); ++i) {
+      double nearest_other = inf;
+      for (size_t j = 0; j < out.base_vertices.size(); ++j)
+        if (j != i) nearest_other = std::min(nearest_other, out.distances(static_cast<Eigen::Index>(i), out.base_vertices[j]));
+      if (std::isfinite(nearest_other)) sum += nearest_other;
+    }
+    out.radius = sum / double(out.base_vertices.size());
+  }
   return out;
 }
 

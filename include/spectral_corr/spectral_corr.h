@@ -18,6 +18,7 @@
 #include <spectral_corr/mesh_io.h>
 #include <spectral_corr/orientation.h>
 #include <spectral_corr/pipeline.h>
+#include <spectral_corr/procedural_meshes.h>
 #include <spectral_corr/sampling.h>
 #include <spectral_corr/types.h>
 #include <spectral_corr/visualization.h>
