@@ -59,6 +59,9 @@ if(SPECTRAL_CORR_SANITIZE)
   set(_sc_san -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   target_compile_options(spectral_corr_headers INTERFACE ${_sc_san})
   target_link_options(spectral_corr_headers INTERFACE ${_sc_san})
+  # CGAL 5.5's Eigen_sparse_matrix leaves a bool member uninitialized and reads it in swap();
+  # a header bug outside our code that would stop every heat-method test under UBSan.
+  set_source_files_properties(src/geodesics_cgal.cpp PROPERTIES COMPILE_OPTIONS -fno-sanitize=bool)
 endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

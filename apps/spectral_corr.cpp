@@ -160,7 +160,7 @@ int main(int argc, char** argv) {
       for (size_t h = 0; h < r.hypotheses.size(); ++h) {
         const auto& hr = r.hypotheses[h];
         s << "  hypothesis " << h + 1 << (static_cast<int>(h) == r.chosen_hypothesis ? " (chosen)" : "")
-          << (hr.symmetry_composed ? ": composed with the source's symmetry"
+          << (hr.symmetry_composed ? ": flip repair (" + std::to_string(hr.repaired) + " mirrored seeds)"
                                    : ": chamfer " + fmt(hr.chamfer, 4) + (hr.mirror ? " mirror" : ""))
           << ", |P| " << hr.candidates
           << ", nnz(M) " << hr.nonzeros << " (" << fmt(100.0 * hr.nonzeros / double(hr.candidates * hr.candidates), 1)

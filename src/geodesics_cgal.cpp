@@ -258,7 +258,15 @@ struct GeodesicSolver::Impl {
   static bool solve_checked(EnginePool& pool, const Component& comp, int local_source, std::vector<double>& out,
                             size_t& bad) {
     auto engine = pool.borrow();
-    engine->solve(local_source, out.data());
+    try {
+      engine->solve(local_source, out.data());
+    } catch (const std::exception&) {
+      // CGAL reports some numerical failures by throwing (precondition or solver errors): treat
+      // them as a failed solve, so the caller retries with the exact method or raises SolverError.
+      // The engine may be left in an unknown state: drop it rather than returning it to the pool.
+      bad = out.size();
+      return false;
+    }
     pool.give_back(std::move(engine));
     // No geodesic is longer than the sum of all edge lengths (3 #Fc in normalized units). CGAL's
     // heat method turns a NaN potential into DBL_MAX (value_at_source_set), hence the upper bound.

@@ -592,15 +592,17 @@ sc::Mesh with_unreferenced(const sc::Mesh& m, int extra) {
 }
 
 /// The tube without its two pole vertices and their fans: open at both ends (two boundary loops).
+// A lobed blob (no intrinsic symmetry, so the identity is the only right self-map) with a hole:
+// vertex 0 and its fan of faces removed.
 sc::Mesh open_tube() {
-  const sc::Mesh t = small_tube();
+  const sc::Mesh t = sc::procedural::lobed_blob(3);
   const int nv = static_cast<int>(t.V.rows());
   sc::Mesh m;
-  m.V = t.V.middleRows(1, nv - 2);
+  m.V = t.V.bottomRows(nv - 1);
   std::vector<Eigen::RowVector3i> keep;
   for (Eigen::Index f = 0; f < t.F.rows(); ++f) {
     const Eigen::RowVector3i row = t.F.row(f);
-    if ((row.array() == 0).any() || (row.array() == nv - 1).any()) continue;
+    if ((row.array() == 0).any()) continue;
     keep.push_back(row.array() - 1);
   }
   m.F.resize(static_cast<Eigen::Index>(keep.size()), 3);
@@ -637,7 +639,7 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
     const sc::Mesh g = sc::procedural::grid(14, 11, 1.3, 1.0);
     cases.push_back({"open_grid_boundary", "", "", g, moved(g), {"-n", "40"}, ""});
     const sc::Mesh t = open_tube();
-    cases.push_back({"open_tube_boundary", "", "", t, moved(t), {"-n", "40"}, ""});
+    cases.push_back({"open_blob_boundary", "", "", t, moved(t), {"-n", "100"}, ""});
   }
   {
     const sc::Mesh t = sc::procedural::articulated_tube(6, 6, 0.3, -0.4);  // 38 vertices < 300 (the default)

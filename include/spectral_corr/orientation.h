@@ -29,43 +29,62 @@ struct OrientationOptions {
   int skip = 0;
 };
 
-/// \brief Weighted vote in [-1, 1]: +1 all local triangles keep their orientation, -1 all are mirrored.
+/// \brief Per-anchor weighted votes in [-1, 1]: +1 all local triangles at that anchor keep their
+/// orientation, -1 all are mirrored (a mirrored region of a mixed map shows up as negative votes).
 /// \param src_points  #m by 3 positions of the matched source anchors
 /// \param src_normals #m by 3 outward unit normals at them
 /// \param dst_points  #m by 3 positions of their matched target anchors (row k matches row k)
 /// \param dst_normals #m by 3
 /// \param src_dist    #m by #m source geodesic distances between the anchors (neighbour choice)
+/// \param[out] weight optional #m total triangle weight per anchor (how much each vote counts)
+/// \return #m votes (0 where an anchor has no usable triangle)
+inline Eigen::VectorXd orientation_votes(const Eigen::MatrixXd& src_points, const Eigen::MatrixXd& src_normals,
+                                         const Eigen::MatrixXd& dst_points, const Eigen::MatrixXd& dst_normals,
+                                         const Eigen::MatrixXd& src_dist, const OrientationOptions& options = {},
+                                         Eigen::VectorXd* weight = nullptr) {
+  const Eigen::Index m = src_points.rows();
+  Eigen::VectorXd votes = Eigen::VectorXd::Zero(m), totals = Eigen::VectorXd::Zero(m);
+  if (m >= 3) {
+    const int skip = static_cast<int>(std::max<Eigen::Index>(0, std::min<Eigen::Index>(options.skip, m - 3)));
+    const int nn = static_cast<int>(std::min<Eigen::Index>(options.neighbours + skip, m - 1));
+    std::vector<int> order(static_cast<size_t>(m));
+    auto triple = [](const Eigen::MatrixXd& P, const Eigen::MatrixXd& N, Eigen::Index a, Eigen::Index b,
+                     Eigen::Index c) {
+      const Eigen::Vector3d u = (P.row(b) - P.row(a)).transpose(), v = (P.row(c) - P.row(a)).transpose();
+      const double scale = u.norm() * v.norm();
+      return scale > 0 ? N.row(a).dot(u.cross(v)) / scale : 0.0;  // sine of the angle, signed by the normal
+    };
+    for (Eigen::Index a = 0; a < m; ++a) {
+      std::iota(order.begin(), order.end(), 0);
+      std::partial_sort(order.begin(), order.begin() + nn + 1, order.end(), [&](int x, int y) {
+        return src_dist(a, x) < src_dist(a, y) || (src_dist(a, x) == src_dist(a, y) && x < y);
+      });
+      for (int i = 1 + skip; i <= nn; ++i)
+        for (int j = i + 1; j <= nn; ++j) {
+          const int b = order[static_cast<size_t>(i)], c = order[static_cast<size_t>(j)];
+          if (b == a || c == a) continue;
+          const double ts = triple(src_points, src_normals, a, b, c);
+          const double tt = triple(dst_points, dst_normals, a, b, c);
+          const double w = std::min(std::abs(ts), std::abs(tt));
+          votes(a) += (ts * tt > 0 ? w : -w);
+          totals(a) += w;
+        }
+    }
+  }
+  if (weight) *weight = totals;
+  return (totals.array() > 0).select(votes.array() / totals.array().max(1e-300), 0.0).matrix();
+}
+
+/// \brief Weighted vote in [-1, 1] over all anchors: +1 all local triangles keep their
+/// orientation, -1 all are mirrored. Arguments as orientation_votes.
 inline double orientation_agreement(const Eigen::MatrixXd& src_points, const Eigen::MatrixXd& src_normals,
                                     const Eigen::MatrixXd& dst_points, const Eigen::MatrixXd& dst_normals,
                                     const Eigen::MatrixXd& src_dist, const OrientationOptions& options = {}) {
-  const Eigen::Index m = src_points.rows();
-  if (m < 3) return 0.0;
-  const int skip = static_cast<int>(std::max<Eigen::Index>(0, std::min<Eigen::Index>(options.skip, m - 3)));
-  const int nn = static_cast<int>(std::min<Eigen::Index>(options.neighbours + skip, m - 1));
-  double agree = 0.0, total = 0.0;
-  std::vector<int> order(static_cast<size_t>(m));
-  auto triple = [](const Eigen::MatrixXd& P, const Eigen::MatrixXd& N, Eigen::Index a, Eigen::Index b, Eigen::Index c) {
-    const Eigen::Vector3d u = (P.row(b) - P.row(a)).transpose(), v = (P.row(c) - P.row(a)).transpose();
-    const double scale = u.norm() * v.norm();
-    return scale > 0 ? N.row(a).dot(u.cross(v)) / scale : 0.0;  // sine of the angle, signed by the normal
-  };
-  for (Eigen::Index a = 0; a < m; ++a) {
-    std::iota(order.begin(), order.end(), 0);
-    std::partial_sort(order.begin(), order.begin() + nn + 1, order.end(), [&](int x, int y) {
-      return src_dist(a, x) < src_dist(a, y) || (src_dist(a, x) == src_dist(a, y) && x < y);
-    });
-    for (int i = 1 + skip; i <= nn; ++i)
-      for (int j = i + 1; j <= nn; ++j) {
-        const int b = order[static_cast<size_t>(i)], c = order[static_cast<size_t>(j)];
-        if (b == a || c == a) continue;
-        const double ts = triple(src_points, src_normals, a, b, c);
-        const double tt = triple(dst_points, dst_normals, a, b, c);
-        const double w = std::min(std::abs(ts), std::abs(tt));
-        agree += (ts * tt > 0 ? w : -w);
-        total += w;
-      }
-  }
-  return total > 0 ? agree / total : 0.0;
+  Eigen::VectorXd weight;
+  const Eigen::VectorXd votes =
+      orientation_votes(src_points, src_normals, dst_points, dst_normals, src_dist, options, &weight);
+  const double total = weight.sum();
+  return total > 0 ? votes.dot(weight) / total : 0.0;
 }
 
 }  // namespace spectral_corr

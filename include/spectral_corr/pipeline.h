@@ -58,6 +58,9 @@ struct PipelineOptions {
   /// A hypothesis competes for orientation only if its consistency score is at least the best
   /// one's divided by this factor.
   double isometry_tolerance = 1.25;
+  /// Try the flip repair when the chosen solution's orientation vote is below this (a clean map
+  /// votes about +0.8; a mixed one near 0; a flipped one negative).
+  double repair_below = 0.6;
   int threads = 1;  ///< worker threads (0 = hardware concurrency)
   /// Called with a short line at the start of each stage (progress on long work); may be empty.
   std::function<void(const std::string&)> progress;
@@ -84,6 +87,7 @@ struct HypothesisReport {
   /// perfectly isometric). Unlike the mean error it rewards matching many vertices consistently.
   double consistency = 0;
   bool symmetry_composed = false;  ///< built from a reversed solution and the source's symmetry
+  size_t repaired = 0;             ///< base vertices whose seed image was mirrored (composed ones)
 };
 
 /// The result of match().
@@ -292,6 +296,20 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
     const Eigen::MatrixXd* D;
     const Eigen::MatrixXd* normals;
   };
+  // Per-anchor orientation votes of an assignment (orientation.h).
+  auto anchor_votes = [&](const BaseAssignment& a, const Side& A, const Side& B, Eigen::VectorXd* weight) {
+    Eigen::MatrixXd ap(a.size(), 3), an(a.size(), 3), bp(a.size(), 3), bn(a.size(), 3);
+    Eigen::MatrixXd dist(a.size(), a.size());
+    for (size_t k = 0; k < a.size(); ++k) {
+      const int va = (*A.base)[static_cast<size_t>(a.src[k])], vb = (*B.base)[static_cast<size_t>(a.dst[k])];
+      ap.row(k) = A.mesh->V.row(va);
+      an.row(k) = A.normals->row(va);
+      bp.row(k) = B.mesh->V.row(vb);
+      bn.row(k) = B.normals->row(vb);
+      for (size_t l = 0; l < a.size(); ++l) dist(k, l) = (*A.D)(a.src[k], a.src[l]);
+    }
+    return orientation_votes(ap, an, bp, bn, dist, o.orientation, weight);
+  };
   auto assign = [&](const CandidateSet& P, const Side& A, const Side& B, HypothesisReport& rep) {
     const Eigen::SparseMatrix<double> M = affinity_matrix(P, *A.D, *B.D, params);
     rep.candidates = P.size();
@@ -305,17 +323,9 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
     rep.matched = a.size();
     rep.isometric_error = detail::isometric_error(a, *A.D, *B.D) / src_unit;
     rep.consistency = detail::consistency_score(a, *A.D, *B.D, params.c, static_cast<int>(A.base->size()));
-    Eigen::MatrixXd ap(a.size(), 3), an(a.size(), 3), bp(a.size(), 3), bn(a.size(), 3);
-    Eigen::MatrixXd dist(a.size(), a.size());
-    for (size_t k = 0; k < a.size(); ++k) {
-      const int va = (*A.base)[static_cast<size_t>(a.src[k])], vb = (*B.base)[static_cast<size_t>(a.dst[k])];
-      ap.row(k) = A.mesh->V.row(va);
-      an.row(k) = A.normals->row(va);
-      bp.row(k) = B.mesh->V.row(vb);
-      bn.row(k) = B.normals->row(vb);
-      for (size_t l = 0; l < a.size(); ++l) dist(k, l) = (*A.D)(a.src[k], a.src[l]);
-    }
-    rep.orientation = orientation_agreement(ap, an, bp, bn, dist, o.orientation);
+    Eigen::VectorXd weight;
+    const Eigen::VectorXd votes = anchor_votes(a, A, B, &weight);
+    rep.orientation = weight.sum() > 0 ? votes.dot(weight) / weight.sum() : 0.0;
     return a;
   };
   const Side src_side{&src, &S.base_vertices, &Ds_sym, &src_normals_all};
@@ -338,16 +348,18 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   };
   size_t best = most_isometric();
 
-  // The most isometric solution reverses orientation: it is the left/right mirror of the right
-  // one. Build the right one as (that solution) o (the source's own intrinsic symmetry sigma):
-  // sigma is the most isometric orientation-reversing self-map of the source, found by the same
-  // spectral assignment from the source to itself (no new geodesic solve), and its composition
-  // seeds a fresh candidate set around the mirrored targets.
-  if (o.prefer_orientation_preserving && out.hypotheses[best].orientation < 0) {
-    say("orientation reversed: composing with the source's intrinsic symmetry");
+  // Flip repair. Where the most consistent solution phi reverses orientation (everywhere: a
+  // left/right flip; or in some regions: a mixed map, e.g. the arms swapped), phi o sigma is
+  // right there, sigma being the source's own intrinsic left/right symmetry: if phi = tau o g
+  // on a region (g the true map, tau the target's symmetry), phi(sigma(i)) = tau(g(sigma(i)))
+  // = g(i). sigma is the most consistent orientation-reversing self-map of the source, found by
+  // the same spectral assignment from the source to itself (no new geodesic solve). The repaired
+  // images seed a fresh candidate set, solved like any other hypothesis.
+  if (o.prefer_orientation_preserving && out.hypotheses[best].orientation < o.repair_below) {
+    say("orientation test: repairing mirrored regions with the source's intrinsic symmetry");
     const Alignment self = align_embeddings(es.points, es.points, src_unit, src_unit, o.alignment);
     BaseAssignment sigma;
-    double sigma_error = std::numeric_limits<double>::infinity();
+    double sigma_score = -1;
     size_t tried = 0;
     for (size_t h = 0; h < self.hypotheses.size() && tried < num_h; ++h) {
       if (self.hypotheses[h].chamfer < 1e-12) continue;  // the identity
@@ -355,38 +367,64 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
       HypothesisReport rep;
       const CandidateSet P = nearest_candidates(self.aligned_src(h), self.dst_points, o.candidates);
       BaseAssignment a = assign(P, src_side, src_side, rep);
-      if (rep.orientation < 0 && -rep.consistency < sigma_error) {
-        sigma_error = -rep.consistency;
+      if (rep.orientation < 0 && rep.consistency > sigma_score) {
+        sigma_score = rep.consistency;
         sigma = std::move(a);
       }
     }
     if (sigma.size() > 0) {
       const BaseAssignment& phi = solutions[best];
+      const Eigen::VectorXd votes = anchor_votes(phi, src_side, dst_side, nullptr);
+      // smooth the votes over each anchor's nearest anchors: single triangles are noisy
+      const int smooth = static_cast<int>(std::min<size_t>(8, phi.size()));
       std::vector<int> image(static_cast<size_t>(out.num_src_samples), -1);  // phi on source base indices
-      for (size_t k = 0; k < phi.size(); ++k) image[static_cast<size_t>(phi.src[k])] = phi.dst[k];
-      // candidates of source base i: the K target base vertices nearest (geodesically) to phi(sigma(i))
-      const int k = std::max(1, std::min(o.candidates.k, out.num_dst_samples));
-      std::vector<int> ps, pd;
-      std::vector<int> order(static_cast<size_t>(out.num_dst_samples));
-      for (size_t q = 0; q < sigma.size(); ++q) {
-        const int j = image[static_cast<size_t>(sigma.dst[q])];
-        if (j < 0) continue;
+      std::vector<double> smoothed(static_cast<size_t>(out.num_src_samples), 0.0);
+      std::vector<int> order(phi.size());
+      for (size_t k = 0; k < phi.size(); ++k) {
+        image[static_cast<size_t>(phi.src[k])] = phi.dst[k];
         std::iota(order.begin(), order.end(), 0);
-        std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](int x, int y) {
+        std::partial_sort(order.begin(), order.begin() + smooth, order.end(), [&](int x, int y) {
+          const double dx = Ds_sym(phi.src[k], phi.src[x]), dy = Ds_sym(phi.src[k], phi.src[y]);
+          return dx < dy || (dx == dy && x < y);
+        });
+        double v = 0;
+        for (int q = 0; q < smooth; ++q) v += votes(order[static_cast<size_t>(q)]);
+        smoothed[static_cast<size_t>(phi.src[k])] = v / smooth;
+      }
+      std::vector<int> sigma_of(static_cast<size_t>(out.num_src_samples), -1);
+      for (size_t q = 0; q < sigma.size(); ++q) sigma_of[static_cast<size_t>(sigma.src[q])] = sigma.dst[q];
+      // candidates of source base i: the K target base vertices nearest (geodesically) to its repaired image
+      const int k = std::max(1, std::min(o.candidates.k, out.num_dst_samples));
+      std::vector<int> ps, pd, dst_order(static_cast<size_t>(out.num_dst_samples));
+      size_t repaired = 0;
+      for (int i = 0; i < out.num_src_samples; ++i) {
+        int j = image[static_cast<size_t>(i)];
+        if (j < 0 || smoothed[static_cast<size_t>(i)] < 0) {
+          const int si = sigma_of[static_cast<size_t>(i)];
+          const int mirrored = si >= 0 ? image[static_cast<size_t>(si)] : -1;
+          if (mirrored >= 0) {
+            j = mirrored;
+            ++repaired;
+          }
+        }
+        if (j < 0) continue;
+        std::iota(dst_order.begin(), dst_order.end(), 0);
+        std::partial_sort(dst_order.begin(), dst_order.begin() + k, dst_order.end(), [&](int x, int y) {
           return Dt_scaled(j, x) < Dt_scaled(j, y) || (Dt_scaled(j, x) == Dt_scaled(j, y) && x < y);
         });
         for (int c = 0; c < k; ++c) {
-          ps.push_back(sigma.src[q]);
-          pd.push_back(order[static_cast<size_t>(c)]);
+          ps.push_back(i);
+          pd.push_back(dst_order[static_cast<size_t>(c)]);
         }
       }
-      if (!ps.empty()) {
+      if (repaired > 0 && !ps.empty()) {
         CandidateSet P;
         P.src = Eigen::Map<Eigen::VectorXi>(ps.data(), static_cast<Eigen::Index>(ps.size()));
         P.dst = Eigen::Map<Eigen::VectorXi>(pd.data(), static_cast<Eigen::Index>(pd.size()));
         HypothesisReport rep;
         rep.chamfer = std::numeric_limits<double>::quiet_NaN();  // not from an alignment
         rep.symmetry_composed = true;
+        rep.repaired = repaired;
         solutions.push_back(assign(P, src_side, dst_side, rep));
         out.hypotheses.push_back(rep);
       }
