@@ -508,6 +508,8 @@ def main():
     print(f"[bench] {len(jobs)} pairs ({', '.join(f'{d}: {sum(j[0] == d for j in jobs)}' for d in datasets)}), "
           f"results in {out_dir}", flush=True)
     load_start = " ".join(f"{x:.1f}" for x in os.getloadavg())
+    git_head_at_start = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True,
+                                       text=True).stdout.strip()
     t0 = time.time()
     # Phase 1: spectral_corr on every pair; phase 2: the (much slower) peer. So an interrupted
     # run still has all of our numbers; --report-only then reports what the cache holds.
@@ -525,7 +527,8 @@ def main():
     run_meta_path = os.path.join(args.work, "run_meta.json")
     run_meta = {"command": "bench/run.sh " + shlex.join(sys.argv[1:]), "load_start": load_start,
                 "load_end": " ".join(f"{x:.1f}" for x in os.getloadavg()), "elapsed_s": elapsed,
-                "started": datetime.datetime.fromtimestamp(t0).isoformat(" ", "minutes")}
+                "started": datetime.datetime.fromtimestamp(t0).isoformat(" ", "minutes"),
+                "git": git_head_at_start}
     if args.report_only:
         if os.path.exists(run_meta_path):
             run_meta = json.load(open(run_meta_path))
@@ -581,6 +584,7 @@ def main():
     except Exception:
         pyfmaps = "?"
     versions = [r["ours"].get("version") for r in recs if r.get("ours", {}).get("version")]
+    git = run_meta.get("git", git)  # the HEAD recorded when the run started
     meta = {"date": date, "command": run_meta["command"], "machine": machine(),
             "cores": os.cpu_count(), "load_start": run_meta["load_start"],
             "load_end": run_meta["load_end"], "spectral_corr": args.spectral_corr,
