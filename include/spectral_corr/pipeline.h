@@ -59,8 +59,11 @@ struct PipelineOptions {
   /// one's divided by this factor.
   double isometry_tolerance = 1.25;
   /// Try the flip repair when the chosen solution's orientation vote is below this (a clean map
-  /// votes about +0.8; a mixed one near 0; a flipped one negative).
-  double repair_below = 0.6;
+  /// votes about +0.8, a mixed one near 0, a flipped one negative). At 0 it repairs reversed
+  /// solutions only: on the TOSCA/FAUST pairs tried, repairing mixed ones (vote in (0, 0.6))
+  /// never produced a better map and once replaced a good one by a marginally more consistent
+  /// but worse one (dog0 -> dog10).
+  double repair_below = 0.0;
   int threads = 1;  ///< worker threads (0 = hardware concurrency)
   /// Called with a short line at the start of each stage (progress on long work); may be empty.
   std::function<void(const std::string&)> progress;
