@@ -1,4 +1,4 @@
-// Generates the bundled default pair: one articulated tube in two poses, same connectivity,
+// Generates the bundled default pair: one articulated lobed blob in two poses, same connectivity,
 // so the ground truth is the identity on vertex indices.
 //   make_default_pair OUT_DIR   -> OUT_DIR/blob_pose_a.off, OUT_DIR/blob_pose_b.off
 #include <spectral_corr/mesh_io.h>
