@@ -5,6 +5,8 @@
 #include <spectral_corr/procedural_meshes.h>
 
 #include <catch2/catch.hpp>
+
+#include "test_files.h"
 #include <zlib.h>
 
 #include <algorithm>
@@ -40,39 +42,13 @@ constexpr bool kAsan = false;
 const std::string kCli = std::string(SC_BIN_DIR) + "/spectral_corr";
 constexpr uid_t kNobody = 65534;
 
-/// A fresh, world-accessible directory under the system temp dir, removed at the end.
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::string templ = (fs::temp_directory_path() / "sc_cli_bad_input_XXXXXX").string();
-    REQUIRE(::mkdtemp(templ.data()) != nullptr);
-    path = templ;
-    ::chmod(templ.c_str(), 0777);  // so that a child running as 'nobody' can use it
-  }
-  ~TempDir() {
-    std::error_code ec;
-    for (auto it = fs::recursive_directory_iterator(path, ec); !ec && it != fs::recursive_directory_iterator();
-         it.increment(ec))
-      ::chmod(it->path().c_str(), 0777);
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& name) const { return (path / name).string(); }
+using sc_test::gzip;
+using sc_test::read_file;
+using sc_test::write_file;
+/// A fresh, world-accessible directory (a child running as 'nobody' uses it), removed at the end.
+struct TempDir : sc_test::TempDir {
+  TempDir() : sc_test::TempDir("sc_cli_bad_input", true) {}
 };
-
-void write_file(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  REQUIRE(out.good());
-  out.close();
-  ::chmod(path.c_str(), 0644);
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 bool exists(const std::string& p) {
   struct stat st {};
@@ -210,20 +186,6 @@ std::string binary_ply(const sc::Mesh& m, long long header_vertices = -1, long l
     for (int c = 0; c < 3; ++c) append_le(s, m.F(f, c));
   }
   return s;
-}
-
-std::string gzip(const std::string& data) {
-  z_stream zs{};
-  REQUIRE(deflateInit2(&zs, Z_BEST_COMPRESSION, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) == Z_OK);
-  std::string out(deflateBound(&zs, static_cast<uLong>(data.size())), '\0');
-  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
-  zs.avail_in = static_cast<uInt>(data.size());
-  zs.next_out = reinterpret_cast<Bytef*>(&out[0]);
-  zs.avail_out = static_cast<uInt>(out.size());
-  REQUIRE(deflate(&zs, Z_FINISH) == Z_STREAM_END);
-  out.resize(zs.total_out);
-  deflateEnd(&zs);
-  return out;
 }
 
 std::string random_bytes(size_t n, unsigned seed) {

@@ -5,6 +5,8 @@
 
 #include <catch2/catch.hpp>
 
+#include "test_files.h"
+
 #include <cerrno>
 #include <cstdlib>
 #include <filesystem>
@@ -20,26 +22,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::string templ = (fs::temp_directory_path() / "sc_determinism_XXXXXX").string();
-    REQUIRE(::mkdtemp(templ.data()) != nullptr);
-    path = templ;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& name) const { return (path / name).string(); }
+using sc_test::read_file;
+struct TempDir : sc_test::TempDir {
+  TempDir() : sc_test::TempDir("sc_determinism") {}
 };
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 /// Run the CLI quietly; returns the raw wait status.
 int run_cli(std::vector<std::string> args) {

@@ -4,12 +4,16 @@
 
 #include <catch2/catch.hpp>
 
+#include "test_files.h"
+
 #include <cmath>
 #include <set>
 
 using namespace spectral_corr;
 
 namespace {
+
+using sc_test::same_winding;
 
 Mesh two_spheres() {
   const Mesh a = procedural::icosphere(2);
@@ -43,17 +47,6 @@ Mesh moebius(int n) {
 }
 
 /// True when every row of A is a cyclic rotation of the same row of B (same indices, same winding).
-bool same_winding(const Eigen::MatrixXi& A, const Eigen::MatrixXi& B) {
-  if (A.rows() != B.rows()) return false;
-  for (Eigen::Index f = 0; f < A.rows(); ++f) {
-    bool match = false;
-    for (int r = 0; r < 3; ++r)
-      match = match || (A(f, 0) == B(f, r) && A(f, 1) == B(f, (r + 1) % 3) && A(f, 2) == B(f, (r + 2) % 3));
-    if (!match) return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 TEST_CASE("validate_mesh accepts a clean icosphere", "[mesh_checks]") {

@@ -4,6 +4,8 @@
 #include <spectral_corr/procedural_meshes.h>
 
 #include <catch2/catch.hpp>
+
+#include "test_files.h"
 #include <zlib.h>
 
 #include <cmath>
@@ -21,48 +23,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// A fresh directory under the system temp dir, removed at the end of the test.
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    std::string templ = (fs::temp_directory_path() / "sc_mesh_io_XXXXXX").string();
-    REQUIRE(::mkdtemp(templ.data()) != nullptr);
-    path = templ;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
-  std::string operator/(const std::string& name) const { return (path / name).string(); }
+using sc_test::gzip;
+using sc_test::read_file;
+using sc_test::same_winding;
+using sc_test::write_file;
+struct TempDir : sc_test::TempDir {
+  TempDir() : sc_test::TempDir("sc_mesh_io") {}
 };
-
-void write_file(const std::string& path, const std::string& bytes) {
-  std::ofstream out(path, std::ios::binary);
-  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-  REQUIRE(out.good());
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-/// gzip with zlib (windowBits 15 + 16 selects the gzip container).
-std::string gzip(const std::string& data) {
-  z_stream zs{};
-  REQUIRE(deflateInit2(&zs, Z_BEST_COMPRESSION, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) == Z_OK);
-  std::string out(deflateBound(&zs, static_cast<uLong>(data.size())), '\0');
-  zs.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(data.data()));
-  zs.avail_in = static_cast<uInt>(data.size());
-  zs.next_out = reinterpret_cast<Bytef*>(&out[0]);
-  zs.avail_out = static_cast<uInt>(out.size());
-  REQUIRE(deflate(&zs, Z_FINISH) == Z_STREAM_END);
-  out.resize(zs.total_out);
-  deflateEnd(&zs);
-  return out;
-}
 
 template <class T>
 void append_le(std::string& s, T v) {
@@ -121,17 +88,6 @@ std::string ascii_stl(const Mesh& m) {
 }
 
 /// True when every row of A is a cyclic rotation of the same row of B (same indices, same winding).
-bool same_winding(const Eigen::MatrixXi& A, const Eigen::MatrixXi& B) {
-  if (A.rows() != B.rows()) return false;
-  for (Eigen::Index f = 0; f < A.rows(); ++f) {
-    bool match = false;
-    for (int r = 0; r < 3; ++r)
-      match = match || (A(f, 0) == B(f, r) && A(f, 1) == B(f, (r + 1) % 3) && A(f, 2) == B(f, (r + 2) % 3));
-    if (!match) return false;
-  }
-  return true;
-}
-
 const char* cube_off =
     "OFF\n# a unit cube made of quads\n8 6 0\n"
     "0 0 0\n1 0 0\n1 1 0\n0 1 0\n0 0 1\n1 0 1\n1 1 1\n0 1 1\n"
