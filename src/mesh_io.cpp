@@ -14,6 +14,7 @@
 
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/mesh_checks.h>
+#include <spectral_corr/map_io.h>
 #include <spectral_corr/mesh_io.h>
 
 #include <OpenMesh/Core/IO/IOManager.hh>
@@ -24,7 +25,6 @@
 #include <zlib.h>
 
 #include <algorithm>
-#include <atomic>
 #include <cctype>
 #include <cerrno>
 #include <charconv>
@@ -1114,6 +1114,16 @@ std::string serialize(const std::string& ext, const Mesh& mesh, const Eigen::Mat
       put_int(s, color_byte(colors(v, c)));
     }
   };
+  auto faces = [&] {  // "3 i j k" per face: the same in OFF and ASCII PLY
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+      s += '3';
+      for (int c = 0; c < 3; ++c) {
+        s += ' ';
+        put_int(s, mesh.F(f, c));
+      }
+      s += '\n';
+    }
+  };
   if (ext == "off") {
     s += with_colors ? "COFF\n" : "OFF\n";
     put_int(s, mesh.V.rows());
@@ -1128,14 +1138,7 @@ std::string serialize(const std::string& ext, const Mesh& mesh, const Eigen::Mat
       }
       s += '\n';
     }
-    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-      s += '3';
-      for (int c = 0; c < 3; ++c) {
-        s += ' ';
-        put_int(s, mesh.F(f, c));
-      }
-      s += '\n';
-    }
+    faces();
   } else if (ext == "ply") {
     s += "ply\nformat ascii 1.0\ncomment written by spectral_corr\nelement vertex ";
     put_int(s, mesh.V.rows());
@@ -1149,14 +1152,7 @@ std::string serialize(const std::string& ext, const Mesh& mesh, const Eigen::Mat
       if (with_colors) rgb(v);
       s += '\n';
     }
-    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-      s += '3';
-      for (int c = 0; c < 3; ++c) {
-        s += ' ';
-        put_int(s, mesh.F(f, c));
-      }
-      s += '\n';
-    }
+    faces();
   } else {  // obj
     s += "# written by spectral_corr\n";
     for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
@@ -1196,30 +1192,8 @@ void write_mesh(const std::string& path, const Mesh& mesh, const Eigen::MatrixXd
                                           mesh.V.rows(), ")"));
   const std::string text = serialize(ext, mesh, colors);
 
-  const fs::path target(path);
-  const fs::path dir = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw IoError(who + "directory " + dir.string() + " does not exist");
-  static std::atomic<unsigned> counter{0};
-  const fs::path tmp =
-      dir / cat(".", target.filename().string(), ".tmp.", ::getpid(), ".", counter.fetch_add(1));
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw IoError(who + "cannot create a file in " + dir.string() + " (" + std::strerror(errno) + ")");
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.flush();
-    if (!out) {
-      out.close();
-      fs::remove(tmp, ec);
-      throw IoError(who + "write failed (disk full?)");
-    }
-  }
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::error_code ignore;
-    fs::remove(tmp, ignore);
-    throw IoError(who + "cannot replace the file (" + ec.message() + ")");
-  }
+  // temporary file beside the target, then rename: no half-written mesh after a failure
+  write_file_atomically(path, text);
 }
 
 }  // namespace spectral_corr

@@ -145,27 +145,17 @@ Evaluation evaluate_map(const VertexMap& map, const GroundTruth& gt, const Solve
   for (auto& th : pool) th.join();
   if (err) std::rethrow_exception(err);
 
-  Evaluation ev;
-  Evaluation d_only;
-  detail::summarize(d_only, direct);
-  ev.mean_direct = d_only.mean;
-  ev.symmetry_used = !gt.dst_sym.empty();
-  if (ev.symmetry_used) {
-    Evaluation m_only;
-    detail::summarize(m_only, mirrored);
-    ev.mean_mirrored = m_only.mean;
-    if (m_only.mean < d_only.mean) {
-      m_only.flipped = true;
-      m_only.symmetry_used = true;
-      m_only.mean_direct = d_only.mean;
-      m_only.mean_mirrored = m_only.mean;
-      return m_only;
-    }
-  }
-  d_only.symmetry_used = ev.symmetry_used;
-  d_only.mean_mirrored = ev.mean_mirrored;
-  d_only.mean_direct = d_only.mean;
-  return d_only;
+  // Report the direct scores, or the mirrored ones when they fit better (the flip is accepted).
+  Evaluation direct_ev, mirrored_ev;
+  detail::summarize(direct_ev, direct);
+  const bool symmetry = !gt.dst_sym.empty();
+  if (symmetry) detail::summarize(mirrored_ev, mirrored);
+  Evaluation& ev = (symmetry && mirrored_ev.mean < direct_ev.mean) ? mirrored_ev : direct_ev;
+  ev.flipped = &ev == &mirrored_ev;
+  ev.symmetry_used = symmetry;
+  ev.mean_direct = direct_ev.mean;
+  if (symmetry) ev.mean_mirrored = mirrored_ev.mean;
+  return ev;
 }
 
 /// Identity ground truth on the first n vertices (meshes with the same connectivity), with an
