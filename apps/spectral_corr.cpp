@@ -22,11 +22,16 @@ struct Cli {
   double radius = 0;
   int k = 5;
   double c = 2.5;
-  double neighbourhood = 0;
+  double neighbourhood = 5;
+  double relative_tolerance = 0;
+  bool area_scale = false;
   std::string geodesics = "heat";
   unsigned seed = 0;
   int threads = 0;
   int hypotheses = 8;
+  int reassign = 2;
+  int orient_rounds = 2;
+  int symmetry_maps = 3;
   int refine = 3;
   int refine_neighbours = 1000;
   bool refine_unweighted = false;
@@ -64,6 +69,11 @@ int main(int argc, char** argv) {
   app.add_option("-k,--k", a.k, "candidate targets per source base vertex")->check(CLI::Range(1, 50))->capture_default_str();
   app.add_option("-c,--c", a.c, "compatibility constant c as a multiple of the sampling radius")
       ->check(CLI::Range(0.01, 100.0))->capture_default_str();
+  app.add_option("--relative-tolerance", a.relative_tolerance,
+                 "distance mismatch tolerated in M in proportion to distance (cut-off c + this * d)")
+      ->check(CLI::Range(0.0, 10.0))->capture_default_str();
+  app.add_flag("--area-scale", a.area_scale,
+               "relative scale of the shapes from their surface areas instead of their mean geodesic distance");
   app.add_option("--neighbourhood", a.neighbourhood,
                  "only base pairs closer than this many radii interact in M (0 = all; sparser M)")
       ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
@@ -71,6 +81,15 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"heat", "heat-direct", "exact"}))->capture_default_str();
   app.add_option("--hypotheses", a.hypotheses, "alignment hypotheses carried through the assignment")
       ->check(CLI::Range(1, 48))->capture_default_str();
+  app.add_option("--reassign", a.reassign,
+                 "rounds of re-deriving each hypothesis's candidates from its own assignment (0 = the paper)")
+      ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--orient-rounds", a.orient_rounds,
+                 "rounds of orientation-filtered reassignment (turn mixed maps into clean ones; 0 = off)")
+      ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--symmetry-maps", a.symmetry_maps,
+                 "source self-maps (intrinsic symmetries) composed with the best solution as extra hypotheses")
+      ->check(CLI::Range(0, 20))->capture_default_str();
   app.add_option("--refine", a.refine, "anchor refinement rounds (each costs one geodesic solve per anchor)")
       ->check(CLI::Range(0, 20))->capture_default_str();
   app.add_option("--refine-neighbours", a.refine_neighbours, "anchors voting for each refined anchor")
@@ -135,8 +154,13 @@ int main(int argc, char** argv) {
     o.seed = a.seed;
     o.candidates.k = a.k;
     o.affinity.c_factor = a.c;
-    o.affinity.neighbourhood_factor = a.neighbourhood;
+    o.affinity.neighbourhood_factor = a.paper_mode ? 0.0 : a.neighbourhood;
+    o.affinity.relative_tolerance = a.relative_tolerance;
+    o.geodesic_scale = !a.area_scale && !a.paper_mode;
     o.hypotheses = a.paper_mode ? 1 : a.hypotheses;
+    o.reassign_rounds = a.paper_mode ? 0 : a.reassign;
+    o.orientation_rounds = a.paper_mode ? 0 : a.orient_rounds;
+    o.symmetry_maps = a.paper_mode ? 0 : a.symmetry_maps;
     o.prefer_orientation_preserving = !a.paper_mode;
     o.refinement.iterations = a.paper_mode ? 0 : a.refine;
     o.refinement.neighbours = a.refine_neighbours;
@@ -160,11 +184,13 @@ int main(int argc, char** argv) {
       for (size_t h = 0; h < r.hypotheses.size(); ++h) {
         const auto& hr = r.hypotheses[h];
         s << "  hypothesis " << h + 1 << (static_cast<int>(h) == r.chosen_hypothesis ? " (chosen)" : "")
-          << (hr.symmetry_composed ? ": flip repair (" + std::to_string(hr.repaired) + " mirrored seeds)"
+          << (hr.symmetry_composed ? ": symmetry composition (" + std::to_string(hr.repaired) + " seeds)"
                                    : ": chamfer " + fmt(hr.chamfer, 4) + (hr.mirror ? " mirror" : ""))
           << ", |P| " << hr.candidates
           << ", nnz(M) " << hr.nonzeros << " (" << fmt(100.0 * hr.nonzeros / double(hr.candidates * hr.candidates), 1)
-          << "%), Lanczos restarts " << hr.eigen_iterations << ", matched " << hr.matched << ", isometric error "
+          << "%), Lanczos restarts " << hr.eigen_iterations << ", matched " << hr.matched
+          << (hr.reassignments ? " after " + std::to_string(hr.reassignments) + " reassignment(s)" : "")
+          << (hr.orientation_rounds ? ", " + std::to_string(hr.orientation_rounds) + " oriented" : "") << ", isometric error "
           << fmt(hr.isometric_error, 4) << ", consistency " << fmt(hr.consistency, 4) << ", orientation " << fmt(hr.orientation, 2) << "\n";
       }
       const auto& t = r.timings;
@@ -182,8 +208,8 @@ int main(int argc, char** argv) {
         "src " + a.src + " (" + std::to_string(src.num_vertices()) + " vertices)",
         "dst " + a.dst + " (" + std::to_string(dst.num_vertices()) + " vertices)",
         "options samples=" + std::to_string(a.samples) + " radius=" + fmt(a.radius, 4) + " k=" + std::to_string(a.k) +
-            " c=" + fmt(a.c, 3) + " neighbourhood=" + fmt(a.neighbourhood, 2) + " geodesics=" + a.geodesics +
-            " hypotheses=" + std::to_string(o.hypotheses) + " refine=" + std::to_string(o.refinement.iterations) +
+            " c=" + fmt(a.c, 3) + " neighbourhood=" + fmt(a.neighbourhood, 2) + " relative_tolerance=" + fmt(a.relative_tolerance, 3) + (o.geodesic_scale ? " geodesic_scale" : " area_scale") + " geodesics=" + a.geodesics +
+            " hypotheses=" + std::to_string(o.hypotheses) + " reassign=" + std::to_string(o.reassign_rounds) + " orient_rounds=" + std::to_string(o.orientation_rounds) + " symmetry_maps=" + std::to_string(o.symmetry_maps) + " refine=" + std::to_string(o.refinement.iterations) +
             " refine_neighbours=" + std::to_string(a.refine_neighbours) + " dense_anchors=" + std::to_string(a.dense_anchors) +
             " orient=" + std::to_string(a.orient_neighbours) + "/" + std::to_string(a.orient_skip) + (a.paper_mode ? " paper" : "") +
             " seed=" + std::to_string(a.seed)};

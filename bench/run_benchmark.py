@@ -187,6 +187,24 @@ def run_peer(args, dataset, src, dst, work, tag):
             "command": shlex.join(cmd)}, m
 
 
+def peer_files_reusable(work, tag):
+    """A pyFM map and its timing in work/, written after the current pyfm_match.py."""
+    m, tj = os.path.join(work, tag + ".pyfm.map"), os.path.join(work, tag + ".pyfm.timing.json")
+    return (os.path.exists(m) and os.path.exists(tj)
+            and os.path.getmtime(m) > os.path.getmtime(os.path.join(HERE, "pyfm_match.py")))
+
+
+def reused_peer(work, tag):
+    """The record of a pyFM run from its files (--reuse-peer-maps). Wall time = pyfm_match's own
+    load + compute timing (the process start-up is not in it); the peak RSS was not kept."""
+    m, tj = os.path.join(work, tag + ".pyfm.map"), os.path.join(work, tag + ".pyfm.timing.json")
+    t = json.load(open(tj))
+    wall = t["load_s"] + t["compute_s"]
+    return {"wall_s": [wall], "wall_median_s": wall, "pipeline_s": [t["compute_s"]],
+            "pipeline_median_s": t["compute_s"], "load_s": t["load_s"], "peak_rss_mb": None,
+            "reused": True, "timed_at": os.path.getmtime(tj), "command": "(reused from work/)"}, m
+
+
 def cached_pair(args, job):
     """The cached record of a pair (any key), or None."""
     dataset, cls, src, dst = job[:4]
@@ -221,6 +239,11 @@ def do_pair(args, job):
     if want_peer:
         if old and "peer" in old and "error" not in old["peer"]:
             rec["peer"] = old["peer"]
+        elif args.reuse_peer_maps and peer_files_reusable(work, tag):
+            print(f"[bench] {dataset} {tag}: pyFM map reused from work/, re-scored", flush=True)
+            peer, m = reused_peer(work, tag)
+            peer["eval"] = evaluate(args, dataset, cls, src, dst, m, tag + ".pyfm", work)
+            rec["peer"] = peer
         else:
             print(f"[bench] {dataset} {tag}: pyFM", flush=True)
             peer, m = run_peer(args, dataset, src, dst, work, tag)
@@ -267,7 +290,7 @@ def summarize(recs, method):
         "within_025": statistics.fmean(e["within_0.25"] for e in ev),
         "time_median_s": statistics.median(r["wall_median_s"] for r in rs),
         "compute_median_s": statistics.median(r["pipeline_median_s"] for r in rs if r.get("pipeline_median_s")),
-        "peak_rss_mb": max(r["peak_rss_mb"] for r in rs),
+        "peak_rss_mb": max((r["peak_rss_mb"] for r in rs if r.get("peak_rss_mb") is not None), default=None),
     }
 
 
@@ -284,7 +307,7 @@ STATS = [
     ("mean err, direct", lambda s: f"{s['mean_direct']:.4f}"),
     ("within 0.25", lambda s: f"{100 * s['within_025']:.1f}%"),
     ("time/pair (s)", lambda s: f"{s['time_median_s']:.2f}"),
-    ("peak mem (MB)", lambda s: f"{s['peak_rss_mb']:.0f}"),
+    ("peak mem (MB)", lambda s: f"{s['peak_rss_mb']:.0f}" if s["peak_rss_mb"] is not None else "–"),
 ]
 
 
@@ -471,6 +494,9 @@ def main():
     ap.add_argument("--bin-dir", default=os.path.join(ROOT, "build", "bin"))
     ap.add_argument("--out", help="results folder (default bench/results/<today>)")
     ap.add_argument("--fresh", action="store_true", help="ignore cached pair results in work/")
+    ap.add_argument("--reuse-peer-maps", action="store_true",
+                    help="score pyFM maps already in work/ (written after the current pyfm_match.py) instead of "
+                         "re-running pyFM; their wall time is pyFM's own load+compute timing, peak RSS unknown")
     ap.add_argument("--note", default="", help="a line added to the report header")
     ap.add_argument("--report-only", action="store_true",
                     help="run nothing: write the report from the pair results cached in work/")

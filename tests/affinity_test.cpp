@@ -20,7 +20,9 @@ struct Fixture {
       Dt.row(i) = (Y.rowwise() - Y.row(i)).rowwise().norm().transpose();
     }
     P = nearest_candidates(X, Y, CandidateOptions{3});
-    a = resolve_affinity(AffinityOptions{}, 0.2);
+    AffinityOptions paper;
+    paper.neighbourhood_factor = 0;  // every pair interacts: equation (2) as printed
+    a = resolve_affinity(paper, 0.2);
   }
 };
 }  // namespace
@@ -70,9 +72,31 @@ TEST_CASE("matrix-free affinity operator equals the sparse product", "[affinity]
   CHECK((y1 - y2).norm() < 1e-12 * (1 + y1.norm()));
 }
 
+TEST_CASE("pair affinity: the paper's kernel at zero relative tolerance, a wider one that still peaks at c",
+          "[affinity]") {
+  AffinityOptions o;
+  o.neighbourhood_factor = 0;
+  const AffinityParameters paper = resolve_affinity(o, 0.2);  // c = 0.5
+  CHECK(pair_affinity(1.0, 1.0, paper) == Approx(0.5));
+  CHECK(pair_affinity(1.0, 1.3, paper) == Approx(0.2));
+  CHECK(pair_affinity(1.0, 1.6, paper) == 0.0);
+  o.relative_tolerance = 0.5;  // cut-off 0.5 + 0.5 * 1.0 = 1.0 at distance 1
+  const AffinityParameters wide = resolve_affinity(o, 0.2);
+  CHECK(pair_affinity(1.0, 1.0, wide) == Approx(0.5));
+  CHECK(pair_affinity(1.0, 1.6, wide) == Approx(0.4 * 0.5));  // (1.0 - 0.6) * c / 1.0
+  CHECK(pair_affinity(0.0, 0.3, wide) == Approx(0.2));        // no widening at distance 0
+  o.neighbourhood_factor = 2;  // 0.4
+  const AffinityParameters local = resolve_affinity(o, 0.2);
+  CHECK(pair_affinity(0.39, 0.39, local) > 0.0);
+  CHECK(pair_affinity(0.41, 0.41, local) == 0.0);
+}
+
 TEST_CASE("affinity options are validated", "[affinity]") {
   CHECK_THROWS_AS(resolve_affinity(AffinityOptions{}, 0.0), InvalidInputError);
   AffinityOptions bad;
   bad.c_factor = -1;
   CHECK_THROWS_AS(resolve_affinity(bad, 1.0), InvalidInputError);
+  AffinityOptions negative;
+  negative.relative_tolerance = -0.1;
+  CHECK_THROWS_AS(resolve_affinity(negative, 1.0), InvalidInputError);
 }

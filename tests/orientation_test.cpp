@@ -3,6 +3,7 @@
 #include <spectral_corr/procedural_meshes.h>
 
 #include <catch2/catch.hpp>
+#include <numeric>
 
 using namespace spectral_corr;
 
@@ -52,4 +53,25 @@ TEST_CASE("orientation agreement tells the direct from the flipped map on a symm
   const Eigen::MatrixXd D = pairwise(P);
   CHECK(orientation_agreement(P, Pn, P, Pn, D) == Approx(1.0));
   CHECK(orientation_agreement(P, Pn, Q, Qn, D) < -0.9);
+}
+
+TEST_CASE("pair orientation vote: a point placed consistently with its neighbours' map votes +1, mirrored -1",
+          "[orientation]") {
+  const Mesh m = procedural::icosphere(3);
+  const Eigen::MatrixXd N = vertex_normals(m);
+  const int centre = 17;
+  // the 6 vertices nearest to the centre vertex
+  std::vector<int> order(static_cast<size_t>(m.V.rows()));
+  std::iota(order.begin(), order.end(), 0);
+  std::partial_sort(order.begin(), order.begin() + 7, order.end(), [&](int a, int b) {
+    return (m.V.row(a) - m.V.row(centre)).squaredNorm() < (m.V.row(b) - m.V.row(centre)).squaredNorm();
+  });
+  Eigen::MatrixXd nb(6, 3);
+  for (int k = 0; k < 6; ++k) nb.row(k) = m.V.row(order[static_cast<size_t>(k + 1)]);
+  const Eigen::Vector3d p = m.V.row(centre).transpose(), n = N.row(centre).transpose();
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 0.5).normalized()).toRotationMatrix();
+  CHECK(pair_orientation_vote(p, n, R * p, R * n, nb, nb * R.transpose()) == Approx(1.0));
+  const Eigen::Matrix3d S = Eigen::Vector3d(1, -1, 1).asDiagonal();
+  CHECK(pair_orientation_vote(p, n, S * p, S * n, nb, nb * S) == Approx(-1.0));
+  CHECK(pair_orientation_vote(p, n, p, n, Eigen::MatrixXd(1, 3), Eigen::MatrixXd(1, 3)) == 0.0);  // no triangle
 }

@@ -81,7 +81,10 @@ TEST_CASE("the pipeline is deterministic and does not depend on the thread count
 TEST_CASE("TOSCA 5k regression pairs: correct, not flipped, accurate", "[pipeline][data]") {
   const std::string root = sc_test::shared_data("tosca_r5k");
   if (root.empty()) SC_SKIP("../shared/data/tosca_r5k not found");
-  for (const auto& pair : std::vector<std::pair<std::string, std::string>>{{"cat0", "cat1"}, {"centaur0", "centaur1"}}) {
+  // victoria0 -> victoria17: a human whose first solutions are mixed (parts mirrored, orientation
+  // vote near 0); it comes out right only through the orientation-filtered reassignment
+  for (const auto& pair : std::vector<std::pair<std::string, std::string>>{
+           {"cat0", "cat1"}, {"centaur0", "centaur1"}, {"victoria0", "victoria17"}}) {
     const Mesh a = read_mesh(root + "/meshes/" + pair.first + ".off.gz");
     const Mesh b = read_mesh(root + "/meshes/" + pair.second + ".off.gz");
     PipelineOptions o;

@@ -31,9 +31,18 @@ struct AffinityOptions {
   /// Pairs whose distance mismatch exceeds c get 0, which is what makes M sparse.
   double c_factor = 2.5;
   /// Only pairs whose two source points lie within this many radii of each other interact
-  /// (0 = unlimited). A locality bound: far pairs carry the most non-isometric distortion and
-  /// the least information per entry, and dropping them makes M sparse by design.
-  double neighbourhood_factor = 0.0;
+  /// (0 = unlimited, the paper). A locality bound: far pairs carry the most non-isometric
+  /// distortion and the least information per entry, and dropping them makes M sparse by design
+  /// (~10 % non-zero at 5 radii instead of ~90 %). Locally the true map is far more consistent
+  /// than its symmetric look-alikes (TOSCA michael0 -> michael19 over pairs within ~2 radii: 0.94
+  /// vs 0.78 of the maximum), while over all pairs the two tie (0.77 vs 0.77).
+  double neighbourhood_factor = 5.0;
+  /// Distortion tolerated in proportion to distance: the cut-off for a pair at source distance
+  /// d is c + relative_tolerance * d (0 = the paper's constant c). Near-isometric deformations
+  /// stretch long geodesics by a few percent, which at long range exceeds any c that still
+  /// separates nearby points; a proportional term keeps far pairs informative without letting
+  /// them outvote the near ones.
+  double relative_tolerance = 0.0;
   /// Diagonal value for every candidate (local-feature similarity; 0 in the paper).
   double diagonal = 0.0;
 };
@@ -42,6 +51,7 @@ struct AffinityOptions {
 struct AffinityParameters {
   double c = 0.0;              ///< compatibility constant, mesh units
   double max_src_distance = std::numeric_limits<double>::infinity();  ///< locality bound, mesh units
+  double relative_tolerance = 0.0;  ///< see AffinityOptions
   double diagonal = 0.0;
 };
 
@@ -51,8 +61,22 @@ inline AffinityParameters resolve_affinity(const AffinityOptions& o, double radi
   AffinityParameters p;
   p.c = o.c_factor * radius;
   if (o.neighbourhood_factor > 0) p.max_src_distance = o.neighbourhood_factor * radius;
+  if (!(o.relative_tolerance >= 0))
+    throw InvalidInputError("affinity: relative_tolerance must be >= 0, got " + std::to_string(o.relative_tolerance));
+  p.relative_tolerance = o.relative_tolerance;
   p.diagonal = o.diagonal;
   return p;
+}
+
+/// \brief Compatibility of two assignments whose source points are gs apart and whose target
+/// points are gt apart: max(0, c - |gs - gt|) for the paper's constant cut-off; with a
+/// relative tolerance the cut-off grows to tol = c + relative_tolerance * gs and the value is
+/// scaled by c / tol, so a perfect pair is worth c at any distance. 0 beyond the locality bound.
+inline double pair_affinity(double gs, double gt, const AffinityParameters& a) {
+  if (gs > a.max_src_distance) return 0.0;
+  const double tol = a.c + a.relative_tolerance * gs;
+  const double w = tol - std::abs(gs - gt);
+  return w > 0 ? w * (a.c / tol) : 0.0;
 }
 
 /// Entry M(p, q) for p != q. Ds, Dt: base-to-base distances of source and target.
@@ -61,10 +85,7 @@ inline double affinity_entry(const CandidateSet& P, Eigen::Index p, Eigen::Index
                              const AffinityParameters& a) {
   const int sp = P.src(p), sq = P.src(q), tp = P.dst(p), tq = P.dst(q);
   if (sp == sq || tp == tq) return 0.0;  // conflicting (or identical) assignments
-  const double gs = Ds(sp, sq);
-  if (gs > a.max_src_distance) return 0.0;
-  const double w = a.c - std::abs(gs - Dt(tp, tq));
-  return w > 0 ? w : 0.0;
+  return pair_affinity(Ds(sp, sq), Dt(tp, tq), a);
 }
 
 /// \brief Build M as an Eigen sparse matrix (column by column, no triplet list).

@@ -87,4 +87,33 @@ inline double orientation_agreement(const Eigen::MatrixXd& src_points, const Eig
   return total > 0 ? votes.dot(weight) / total : 0.0;
 }
 
+/// \brief Orientation vote of matching one point to another, given matched neighbours: the
+/// weighted sign agreement of the triangles (point, b, c) over pairs of neighbours, as in
+/// orientation_votes, but for a single tentative pair (used to keep candidates that agree with
+/// the orientation of an existing assignment).
+/// \param src_point, src_normal  the source point and its outward unit normal
+/// \param dst_point, dst_normal  the tentative target point and its normal
+/// \param src_nb, dst_nb         #k by 3 matched neighbours (row l of src_nb matches row l of dst_nb)
+/// \return vote in [-1, 1]; 0 without a usable triangle
+inline double pair_orientation_vote(const Eigen::Vector3d& src_point, const Eigen::Vector3d& src_normal,
+                                    const Eigen::Vector3d& dst_point, const Eigen::Vector3d& dst_normal,
+                                    const Eigen::MatrixXd& src_nb, const Eigen::MatrixXd& dst_nb) {
+  auto triple = [](const Eigen::Vector3d& a, const Eigen::Vector3d& n, const Eigen::Vector3d& b,
+                   const Eigen::Vector3d& c) {
+    const Eigen::Vector3d u = b - a, v = c - a;
+    const double scale = u.norm() * v.norm();
+    return scale > 0 ? n.dot(u.cross(v)) / scale : 0.0;
+  };
+  double vote = 0, total = 0;
+  for (Eigen::Index i = 0; i < src_nb.rows(); ++i)
+    for (Eigen::Index j = i + 1; j < src_nb.rows(); ++j) {
+      const double ts = triple(src_point, src_normal, src_nb.row(i).transpose(), src_nb.row(j).transpose());
+      const double tt = triple(dst_point, dst_normal, dst_nb.row(i).transpose(), dst_nb.row(j).transpose());
+      const double w = std::min(std::abs(ts), std::abs(tt));
+      vote += ts * tt > 0 ? w : -w;
+      total += w;
+    }
+  return total > 0 ? vote / total : 0.0;
+}
+
 }  // namespace spectral_corr

@@ -1,7 +1,9 @@
 #pragma once
 /// \file pipeline.h
 /// \brief The whole method wired together: sample → distances → MDS → align → candidates →
-/// affinity → leading eigenvector → greedy assignment → orientation check → dense extension.
+/// affinity → leading eigenvector → greedy assignment → reassignment (candidates re-derived from
+/// the solution, then only orientation-consistent ones) → symmetry composition → choice by
+/// consistency and orientation → anchor refinement → dense extension.
 ///
 /// `match()` runs it with the CGAL geodesic solver chosen in the options. `match_with()` is the
 /// same pipeline over any geodesic solver type (compile-time swap: a test double, another library).
@@ -10,6 +12,7 @@
 #include <spectral_corr/alignment.h>
 #include <spectral_corr/assignment.h>
 #include <spectral_corr/candidates.h>
+#include <spectral_corr/consistent_candidates.h>
 #include <spectral_corr/dense_map.h>
 #include <spectral_corr/eigensolver.h>
 #include <spectral_corr/exceptions.h>
@@ -52,18 +55,30 @@ struct PipelineOptions {
   /// Alignment hypotheses (best chamfer first) carried through the full spectral assignment;
   /// the final one is chosen by isometric error and orientation. 1 = the paper.
   int hypotheses = 8;
-  /// Pick the orientation-preserving solution among near-equally isometric ones (fixes
-  /// left/right flips). Off = the paper's behaviour.
+  /// Rounds of re-deriving each hypothesis's candidates from its own assignment
+  /// (candidates_from_assignment) and solving again, kept while the consistency score grows.
+  /// 0 = the paper (candidates from the alignment only).
+  int reassign_rounds = 2;
+  /// Then rounds of the same with only candidates that agree with the assignment's majority
+  /// orientation (pair_orientation_vote against each vertex's nearest anchors), kept while the
+  /// orientation vote grows in magnitude and the consistency stays within isometry_tolerance.
+  /// Turns mixed maps (a limb or the torso mirrored) into clean ones. 0 = off.
+  int orientation_rounds = 2;
+  /// Pick the orientation-preserving solution among near-equally consistent ones and try the
+  /// symmetry compositions (fixes left/right flips). Off = the paper's behaviour.
   bool prefer_orientation_preserving = true;
   /// A hypothesis competes for orientation only if its consistency score is at least the best
   /// one's divided by this factor.
   double isometry_tolerance = 1.25;
-  /// Try the flip repair when the chosen solution's orientation vote is below this (a clean map
-  /// votes about +0.8, a mixed one near 0, a flipped one negative). At 0 it repairs reversed
-  /// solutions only: on the TOSCA/FAUST pairs tried, repairing mixed ones (vote in (0, 0.6))
-  /// never produced a better map and once replaced a good one by a marginally more consistent
-  /// but worse one (dog0 -> dog10).
-  double repair_below = 0.0;
+  /// The most consistent non-identity self-maps of the source (its intrinsic symmetries) whose
+  /// composition with the best solution is tried as a further hypothesis (0 = none).
+  int symmetry_maps = 3;
+  /// Relative scale of the two shapes from their mean base-to-base geodesic distance (an
+  /// isometry invariant) instead of sqrt(surface area). They agree on isometric shapes; on
+  /// near-isometric ones the area drifts more than the metric (TOSCA victoria21, curled up, has
+  /// about the area of victoria0 but geodesics 9 % shorter), and a wrong scale makes the true map
+  /// look inconsistent at long range. Used only if alignment.normalize_scale.
+  bool geodesic_scale = true;
   int threads = 1;  ///< worker threads (0 = hardware concurrency)
   /// Called with a short line at the start of each stage (progress on long work); may be empty.
   std::function<void(const std::string&)> progress;
@@ -89,8 +104,10 @@ struct HypothesisReport {
   /// maximizes, normalized by the best possible (every source base vertex matched, all pairs
   /// perfectly isometric). Unlike the mean error it rewards matching many vertices consistently.
   double consistency = 0;
-  bool symmetry_composed = false;  ///< built from a reversed solution and the source's symmetry
-  size_t repaired = 0;             ///< base vertices whose seed image was mirrored (composed ones)
+  bool symmetry_composed = false;  ///< seeded by the best solution composed with a source self-map
+  size_t repaired = 0;             ///< base vertices seeded through the self-map (composed ones)
+  int reassignments = 0;           ///< accepted rounds of candidates_from_assignment
+  int orientation_rounds = 0;      ///< accepted rounds of orientation-filtered candidates
 };
 
 /// The result of match().
@@ -183,14 +200,14 @@ inline double isometric_error(const BaseAssignment& a, const Eigen::MatrixXd& Ds
   return count ? sum / double(count) : std::numeric_limits<double>::infinity();
 }
 
-/// Sum over pairs of matched base vertices of max(0, c - |g_S - g_T|), divided by (num_src^2 c).
+/// Sum over pairs of matched base vertices of their affinity (pair_affinity), divided by (num_src^2 c).
 inline double consistency_score(const BaseAssignment& a, const Eigen::MatrixXd& Ds, const Eigen::MatrixXd& Dt,
-                                double c, int num_src) {
+                                const AffinityParameters& params, int num_src) {
   double sum = 0;
   for (size_t k = 0; k < a.size(); ++k)
     for (size_t l = 0; l < a.size(); ++l)
-      if (k != l) sum += std::max(0.0, c - std::abs(Ds(a.src[k], a.src[l]) - Dt(a.dst[k], a.dst[l])));
-  return sum / (double(num_src) * num_src * c);
+      if (k != l) sum += pair_affinity(Ds(a.src[k], a.src[l]), Dt(a.dst[k], a.dst[l]), params);
+  return sum / (double(num_src) * num_src * params.c);
 }
 
 /// Largest connected component as a #V 0/1 mask, with a warning when there is more than one.
@@ -277,14 +294,16 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   const Eigen::MatrixXd Dt = detail::columns(T.distances, T.base_vertices);
   const Eigen::MatrixXd Ds_sym = 0.5 * (Ds + Ds.transpose()), Dt_sym = 0.5 * (Dt + Dt.transpose());
   const MdsEmbedding es = classical_mds(Ds_sym, 3), et = classical_mds(Dt_sym, 3);
-  const Alignment alignment = align_embeddings(es.points, et.points, src_unit, dst_unit, o.alignment);
+  // target-to-source length ratio: distances of the two shapes are compared after scaling the target
+  const double scale = !o.alignment.normalize_scale ? 1.0
+                       : o.geodesic_scale        ? Ds_sym.mean() / Dt_sym.mean()
+                                                 : src_unit / dst_unit;
+  const Alignment alignment = align_embeddings(es.points, et.points, src_unit, src_unit / scale, o.alignment);
   out.timings.embedding = detail::seconds_since(t0);
 
   // 3. Spectral assignment for each kept hypothesis.
   t0 = clock::now();
-  // c and the locality bound are relative to the mean of the two radii, in target units:
-  // distances of the two shapes are compared after scaling the target to the source's area.
-  const double scale = o.alignment.normalize_scale ? src_unit / dst_unit : 1.0;
+  // c and the locality bound are relative to the mean of the two radii, in source units
   const Eigen::MatrixXd Dt_scaled = Dt_sym * scale;
   const AffinityParameters params = resolve_affinity(o.affinity, 0.5 * (S.radius + T.radius * scale));
   const Eigen::MatrixXd src_normals_all = vertex_normals(src), dst_normals_all = vertex_normals(dst);
@@ -325,7 +344,7 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
                                          static_cast<int>(B.base->size()), o.assignment);
     rep.matched = a.size();
     rep.isometric_error = detail::isometric_error(a, *A.D, *B.D) / src_unit;
-    rep.consistency = detail::consistency_score(a, *A.D, *B.D, params.c, static_cast<int>(A.base->size()));
+    rep.consistency = detail::consistency_score(a, *A.D, *B.D, params, static_cast<int>(A.base->size()));
     Eigen::VectorXd weight;
     const Eigen::VectorXd votes = anchor_votes(a, A, B, &weight);
     rep.orientation = weight.sum() > 0 ? votes.dot(weight) / weight.sum() : 0.0;
@@ -333,6 +352,65 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   };
   const Side src_side{&src, &S.base_vertices, &Ds_sym, &src_normals_all};
   const Side dst_side{&dst, &T.base_vertices, &Dt_scaled, &dst_normals_all};
+  // assign(), then re-derive the candidates from the solution while that makes it more consistent
+  auto assign_and_improve = [&](const CandidateSet& P, const Side& A, const Side& B, HypothesisReport& rep) {
+    BaseAssignment a = assign(P, A, B, rep);
+    for (int round = 0; round < o.reassign_rounds; ++round) {
+      HypothesisReport next = rep;
+      const CandidateSet Q = candidates_from_assignment(a, *A.D, *B.D, params, o.candidates);
+      if (Q.size() == 0) break;
+      BaseAssignment b = assign(Q, A, B, next);
+      if (!(next.consistency > rep.consistency)) break;
+      next.reassignments = rep.reassignments + 1;
+      rep = next;
+      a = std::move(b);
+    }
+    for (int round = 0; round < o.orientation_rounds && a.size() >= 3; ++round) {
+      const double sign = rep.orientation >= 0 ? 1.0 : -1.0;
+      // the nearest matched anchors of every source base vertex (itself excluded)
+      const int ns = static_cast<int>(A.base->size());
+      const int nb = static_cast<int>(std::min<size_t>(static_cast<size_t>(o.orientation.neighbours), a.size() - 1));
+      std::vector<Eigen::MatrixXd> src_nb(static_cast<size_t>(ns)), dst_nb(static_cast<size_t>(ns));
+      std::vector<int> order(a.size());
+      for (int i = 0; i < ns; ++i) {
+        std::iota(order.begin(), order.end(), 0);
+        std::partial_sort(order.begin(), order.begin() + nb + 1, order.end(), [&](int x, int y) {
+          const double dx = (*A.D)(i, a.src[static_cast<size_t>(x)]), dy = (*A.D)(i, a.src[static_cast<size_t>(y)]);
+          return dx < dy || (dx == dy && x < y);
+        });
+        src_nb[static_cast<size_t>(i)].resize(nb, 3);
+        dst_nb[static_cast<size_t>(i)].resize(nb, 3);
+        int row = 0;
+        for (int q = 0; q <= nb && row < nb; ++q) {
+          const size_t l = static_cast<size_t>(order[static_cast<size_t>(q)]);
+          if (a.src[l] == i) continue;
+          src_nb[static_cast<size_t>(i)].row(row) = A.mesh->V.row((*A.base)[static_cast<size_t>(a.src[l])]);
+          dst_nb[static_cast<size_t>(i)].row(row) = B.mesh->V.row((*B.base)[static_cast<size_t>(a.dst[l])]);
+          ++row;
+        }
+        src_nb[static_cast<size_t>(i)].conservativeResize(row, 3);
+        dst_nb[static_cast<size_t>(i)].conservativeResize(row, 3);
+      }
+      auto agrees = [&](int i, int j) {
+        const int vi = (*A.base)[static_cast<size_t>(i)], vj = (*B.base)[static_cast<size_t>(j)];
+        const double vote = pair_orientation_vote(A.mesh->V.row(vi).transpose(), A.normals->row(vi).transpose(),
+                                                  B.mesh->V.row(vj).transpose(), B.normals->row(vj).transpose(),
+                                                  src_nb[static_cast<size_t>(i)], dst_nb[static_cast<size_t>(i)]);
+        return sign * vote > 0;
+      };
+      const CandidateSet Q = candidates_from_assignment(a, *A.D, *B.D, params, o.candidates, agrees);
+      if (Q.size() == 0) break;
+      HypothesisReport next = rep;
+      BaseAssignment b = assign(Q, A, B, next);
+      if (!(std::abs(next.orientation) > std::abs(rep.orientation) &&
+            next.consistency >= rep.consistency / o.isometry_tolerance))
+        break;
+      next.orientation_rounds = rep.orientation_rounds + 1;
+      rep = next;
+      a = std::move(b);
+    }
+    return a;
+  };
 
   for (size_t h = 0; h < num_h; ++h) {
     say("spectral assignment, hypothesis " + std::to_string(h + 1) + "/" + std::to_string(num_h));
@@ -340,7 +418,7 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
     rep.chamfer = alignment.hypotheses[h].chamfer;
     rep.mirror = alignment.hypotheses[h].mirror;
     const CandidateSet P = nearest_candidates(alignment.aligned_src(h), alignment.dst_points, o.candidates);
-    solutions.push_back(assign(P, src_side, dst_side, rep));
+    solutions.push_back(assign_and_improve(P, src_side, dst_side, rep));
     out.hypotheses.push_back(rep);
   }
   auto most_isometric = [&]() {
@@ -351,66 +429,50 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   };
   size_t best = most_isometric();
 
-  // Flip repair. Where the most consistent solution phi reverses orientation (everywhere: a
-  // left/right flip; or in some regions: a mixed map, e.g. the arms swapped), phi o sigma is
-  // right there, sigma being the source's own intrinsic left/right symmetry: if phi = tau o g
-  // on a region (g the true map, tau the target's symmetry), phi(sigma(i)) = tau(g(sigma(i)))
-  // = g(i). sigma is the most consistent orientation-reversing self-map of the source, found by
-  // the same spectral assignment from the source to itself (no new geodesic solve). The repaired
-  // images seed a fresh candidate set, solved like any other hypothesis.
-  if (o.prefer_orientation_preserving && out.hypotheses[best].orientation < o.repair_below) {
-    say("orientation test: repairing mirrored regions with the source's intrinsic symmetry");
+  // Symmetry composition. A near-symmetric shape has near-isometric self-maps sigma besides the
+  // identity: the left/right mirror (orientation-reversing) and, for a human, the front/back
+  // half-turn (orientation-preserving). A solution phi that is the true map g composed with one
+  // of them (phi = g o sigma, everywhere or on most of the shape) is as consistent as g at long
+  // range; phi o sigma = g then. The self-maps come from the same spectral assignment from the
+  // source to itself (no new geodesic solve); each composition seeds a fresh candidate set,
+  // solved and improved like any other hypothesis, and the final choice below decides.
+  if (o.prefer_orientation_preserving && o.symmetry_maps > 0) {
+    say("symmetry test: composing with the source's intrinsic self-maps");
     const Alignment self = align_embeddings(es.points, es.points, src_unit, src_unit, o.alignment);
-    BaseAssignment sigma;
-    double sigma_score = -1;
+    struct SelfMap {
+      BaseAssignment map;
+      double consistency;
+    };
+    std::vector<SelfMap> self_maps;
     size_t tried = 0;
     for (size_t h = 0; h < self.hypotheses.size() && tried < num_h; ++h) {
       if (self.hypotheses[h].chamfer < 1e-12) continue;  // the identity
       ++tried;
       HypothesisReport rep;
       const CandidateSet P = nearest_candidates(self.aligned_src(h), self.dst_points, o.candidates);
-      BaseAssignment a = assign(P, src_side, src_side, rep);
-      if (rep.orientation < 0 && rep.consistency > sigma_score) {
-        sigma_score = rep.consistency;
-        sigma = std::move(a);
-      }
+      BaseAssignment sigma = assign(P, src_side, src_side, rep);
+      // a self-map that leaves most points near where they are is the identity again
+      double moved = 0;
+      for (size_t q = 0; q < sigma.size(); ++q) moved += Ds_sym(sigma.src[q], sigma.dst[q]);
+      if (sigma.size() == 0 || moved / double(sigma.size()) < 4 * S.radius) continue;
+      self_maps.push_back({std::move(sigma), rep.consistency});
     }
-    if (sigma.size() > 0) {
-      const BaseAssignment& phi = solutions[best];
-      const Eigen::VectorXd votes = anchor_votes(phi, src_side, dst_side, nullptr);
-      // smooth the votes over each anchor's nearest anchors: single triangles are noisy
-      const int smooth = static_cast<int>(std::min<size_t>(8, phi.size()));
-      std::vector<int> image(static_cast<size_t>(out.num_src_samples), -1);  // phi on source base indices
-      std::vector<double> smoothed(static_cast<size_t>(out.num_src_samples), 0.0);
-      std::vector<int> order(phi.size());
-      for (size_t k = 0; k < phi.size(); ++k) {
-        image[static_cast<size_t>(phi.src[k])] = phi.dst[k];
-        std::iota(order.begin(), order.end(), 0);
-        std::partial_sort(order.begin(), order.begin() + smooth, order.end(), [&](int x, int y) {
-          const double dx = Ds_sym(phi.src[k], phi.src[x]), dy = Ds_sym(phi.src[k], phi.src[y]);
-          return dx < dy || (dx == dy && x < y);
-        });
-        double v = 0;
-        for (int q = 0; q < smooth; ++q) v += votes(order[static_cast<size_t>(q)]);
-        smoothed[static_cast<size_t>(phi.src[k])] = v / smooth;
-      }
-      std::vector<int> sigma_of(static_cast<size_t>(out.num_src_samples), -1);
-      for (size_t q = 0; q < sigma.size(); ++q) sigma_of[static_cast<size_t>(sigma.src[q])] = sigma.dst[q];
-      // candidates of source base i: the K target base vertices nearest (geodesically) to its repaired image
-      const int k = std::max(1, std::min(o.candidates.k, out.num_dst_samples));
-      std::vector<int> ps, pd, dst_order(static_cast<size_t>(out.num_dst_samples));
-      size_t repaired = 0;
-      for (int i = 0; i < out.num_src_samples; ++i) {
-        int j = image[static_cast<size_t>(i)];
-        if (j < 0 || smoothed[static_cast<size_t>(i)] < 0) {
-          const int si = sigma_of[static_cast<size_t>(i)];
-          const int mirrored = si >= 0 ? image[static_cast<size_t>(si)] : -1;
-          if (mirrored >= 0) {
-            j = mirrored;
-            ++repaired;
-          }
-        }
+    std::stable_sort(self_maps.begin(), self_maps.end(),
+                     [](const SelfMap& x, const SelfMap& y) { return x.consistency > y.consistency; });
+    if (self_maps.size() > static_cast<size_t>(o.symmetry_maps)) self_maps.resize(static_cast<size_t>(o.symmetry_maps));
+    const BaseAssignment& phi = solutions[best];
+    std::vector<int> image(static_cast<size_t>(out.num_src_samples), -1);  // phi on source base indices
+    for (size_t k = 0; k < phi.size(); ++k) image[static_cast<size_t>(phi.src[k])] = phi.dst[k];
+    const int k = std::max(1, std::min(o.candidates.k, out.num_dst_samples));
+    std::vector<int> dst_order(static_cast<size_t>(out.num_dst_samples));
+    for (const SelfMap& sm : self_maps) {
+      // candidates of source base i: the K target base vertices nearest (geodesically) to phi(sigma(i))
+      std::vector<int> ps, pd;
+      size_t seeded = 0;
+      for (size_t q = 0; q < sm.map.size(); ++q) {
+        const int i = sm.map.src[q], j = image[static_cast<size_t>(sm.map.dst[q])];
         if (j < 0) continue;
+        ++seeded;
         std::iota(dst_order.begin(), dst_order.end(), 0);
         std::partial_sort(dst_order.begin(), dst_order.begin() + k, dst_order.end(), [&](int x, int y) {
           return Dt_scaled(j, x) < Dt_scaled(j, y) || (Dt_scaled(j, x) == Dt_scaled(j, y) && x < y);
@@ -420,17 +482,16 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
           pd.push_back(dst_order[static_cast<size_t>(c)]);
         }
       }
-      if (repaired > 0 && !ps.empty()) {
-        CandidateSet P;
-        P.src = Eigen::Map<Eigen::VectorXi>(ps.data(), static_cast<Eigen::Index>(ps.size()));
-        P.dst = Eigen::Map<Eigen::VectorXi>(pd.data(), static_cast<Eigen::Index>(pd.size()));
-        HypothesisReport rep;
-        rep.chamfer = std::numeric_limits<double>::quiet_NaN();  // not from an alignment
-        rep.symmetry_composed = true;
-        rep.repaired = repaired;
-        solutions.push_back(assign(P, src_side, dst_side, rep));
-        out.hypotheses.push_back(rep);
-      }
+      if (seeded < 4) continue;
+      CandidateSet P;
+      P.src = Eigen::Map<Eigen::VectorXi>(ps.data(), static_cast<Eigen::Index>(ps.size()));
+      P.dst = Eigen::Map<Eigen::VectorXi>(pd.data(), static_cast<Eigen::Index>(pd.size()));
+      HypothesisReport rep;
+      rep.chamfer = std::numeric_limits<double>::quiet_NaN();  // not from an alignment
+      rep.symmetry_composed = true;
+      rep.repaired = seeded;
+      solutions.push_back(assign_and_improve(P, src_side, dst_side, rep));
+      out.hypotheses.push_back(rep);
     }
   }
   // Choose: the lowest isometric error, unless an orientation-preserving solution is nearly as good.

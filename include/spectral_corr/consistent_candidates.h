@@ -1,0 +1,90 @@
+#pragma once
+/// \file consistent_candidates.h
+/// \brief Candidates re-derived from a first assignment (coordinate ascent on the spectral objective).
+
+#include <spectral_corr/affinity.h>
+#include <spectral_corr/assignment.h>
+#include <spectral_corr/candidates.h>
+#include <spectral_corr/exceptions.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <vector>
+
+namespace spectral_corr {
+
+/// \brief Candidates consistent with an assignment: for each source base vertex i, the K target
+/// base vertices j with the largest support sum_l pair_affinity(Ds(i, s_l), Dt(j, t_l)) over the
+/// matched pairs (s_l, t_l) of `a` other than i's own.
+///
+/// The support is the row of the affinity x^T M x that pair (i, j) would add to the assignment,
+/// so choosing the best j for every i is a coordinate-ascent step on the spectral objective.
+/// It corrects regions the first solution matched inconsistently with the rest (a wrong limb, a
+/// part rotated front to back): their images are re-derived from every other anchor. Unlike the
+/// alignment's candidates it needs no common embedding, only the base-to-base distances.
+/// \param a   a base assignment (indices into the two base-vertex lists)
+/// \param Ds  #Ns by #Ns source base-to-base distances
+/// \param Dt  #Nt by #Nt target base-to-base distances, in source units
+/// \param params the affinity's parameters (resolve_affinity)
+/// \return #Ns·min(K, #Nt) pairs grouped by source, best first; sources with no support at all
+///         (every anchor farther than c in signature) are left out
+/// \param keep  `bool(int i, int j)`: a pair is a candidate only if keep(i, j) (for example,
+///               only pairs that agree with the assignment's orientation)
+template <class Keep>
+CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::MatrixXd& Ds, const Eigen::MatrixXd& Dt,
+                                        const AffinityParameters& params, const CandidateOptions& options,
+                                        Keep&& keep) {
+  if (options.k < 1) throw InvalidInputError("candidates_from_assignment: k must be >= 1, got " + std::to_string(options.k));
+  if (Ds.rows() != Ds.cols() || Dt.rows() != Dt.cols())
+    throw InvalidInputError("candidates_from_assignment: distance matrices must be square");
+  const Eigen::Index ns = Ds.rows(), nt = Dt.rows(), m = static_cast<Eigen::Index>(a.size());
+  const Eigen::Index k = std::min<Eigen::Index>(options.k, nt);
+  // signatures: distances to the matched anchors, anchors along the columns
+  Eigen::MatrixXd sig_s(ns, m), sig_t(nt, m);
+  for (Eigen::Index l = 0; l < m; ++l) {
+    sig_s.col(l) = Ds.col(a.src[static_cast<size_t>(l)]);
+    sig_t.col(l) = Dt.col(a.dst[static_cast<size_t>(l)]);
+  }
+  std::vector<int> own(static_cast<size_t>(ns), -1);  // anchor index of source i, if matched
+  for (Eigen::Index l = 0; l < m; ++l) own[static_cast<size_t>(a.src[static_cast<size_t>(l)])] = static_cast<int>(l);
+  std::vector<int> ps, pd;
+  ps.reserve(static_cast<size_t>(ns * k));
+  pd.reserve(static_cast<size_t>(ns * k));
+  Eigen::VectorXd support(nt);
+  std::vector<int> order(static_cast<size_t>(nt));
+  for (Eigen::Index i = 0; i < ns; ++i) {
+    for (Eigen::Index j = 0; j < nt; ++j) {
+      double s = 0;
+      for (Eigen::Index l = 0; l < m; ++l) s += pair_affinity(sig_s(i, l), sig_t(j, l), params);
+      if (own[static_cast<size_t>(i)] >= 0)  // leave out i's own pair: it would favour its current image
+        s -= pair_affinity(sig_s(i, own[static_cast<size_t>(i)]), sig_t(j, own[static_cast<size_t>(i)]), params);
+      support(j) = keep(static_cast<int>(i), static_cast<int>(j)) ? s : 0.0;
+    }
+    std::iota(order.begin(), order.end(), 0);
+    std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](int x, int y) {
+      return support(x) > support(y) || (support(x) == support(y) && x < y);
+    });
+    for (Eigen::Index q = 0; q < k; ++q) {
+      const int j = order[static_cast<size_t>(q)];
+      if (!(support(j) > 0)) break;
+      ps.push_back(static_cast<int>(i));
+      pd.push_back(j);
+    }
+  }
+  CandidateSet P;
+  P.src = Eigen::Map<Eigen::VectorXi>(ps.data(), static_cast<Eigen::Index>(ps.size()));
+  P.dst = Eigen::Map<Eigen::VectorXi>(pd.data(), static_cast<Eigen::Index>(pd.size()));
+  return P;
+}
+
+/// candidates_from_assignment keeping every pair.
+inline CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::MatrixXd& Ds,
+                                               const Eigen::MatrixXd& Dt, const AffinityParameters& params,
+                                               const CandidateOptions& options = {}) {
+  return candidates_from_assignment(a, Ds, Dt, params, options, [](int, int) { return true; });
+}
+
+}  // namespace spectral_corr
