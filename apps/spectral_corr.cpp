@@ -18,7 +18,7 @@ enum Exit : int { kOk = 0, kInternal = 1, kUsage = 2, kBadInput = 3, kSolver = 4
 
 struct Cli {
   std::string src, dst, map_path, base_map_path, viz_prefix;
-  int samples = 300;
+  int samples = 400;
   double radius = 0;
   int k = 5;
   double c = 2.5;

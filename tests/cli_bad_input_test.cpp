@@ -2,6 +2,7 @@
 // here, in a temporary directory, and the built tool is run as a child process (fork/exec) with
 // its stderr captured. See docs/robustness.md for the table these tests pin down.
 #include <spectral_corr/mesh_io.h>
+#include <spectral_corr/pipeline.h>
 #include <spectral_corr/procedural_meshes.h>
 
 #include <catch2/catch.hpp>
@@ -604,8 +605,9 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
     cases.push_back({"open_blob_boundary", "", "", t, moved(t), {"-n", "100"}, ""});
   }
   {
-    const sc::Mesh t = sc::procedural::articulated_tube(6, 6, 0.3, -0.4);  // 38 vertices < 300 (the default)
-    cases.push_back({"fewer_vertices_than_samples", "", "", t, moved(t), {}, "requested 300 samples"});
+    const sc::Mesh t = sc::procedural::articulated_tube(6, 6, 0.3, -0.4);  // 38 vertices < the default samples
+    cases.push_back({"fewer_vertices_than_samples", "", "", t, moved(t), {},
+                     "requested " + std::to_string(sc::PipelineOptions{}.num_samples) + " samples"});
   }
   for (auto& vc : cases) {
     DYNAMIC_SECTION(vc.name) {

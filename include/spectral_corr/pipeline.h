@@ -39,8 +39,10 @@ namespace spectral_corr {
 /// Every option of the pipeline, one struct per stage.
 struct PipelineOptions {
   GeodesicMethod geodesics = GeodesicMethod::HeatIntrinsicDelaunay;  ///< used by match()
-  /// Base vertices per shape. Ignored when radius_factor > 0.
-  int num_samples = 300;
+  /// Base vertices per shape. Ignored when radius_factor > 0. 400 rather than 300: the front and
+  /// back of a human differ in small parts (face, feet) that 300 samples barely resolve (FAUST 5k,
+  /// 10 pairs: 2 flips at 400, 4 at 300; TOSCA 5k 48 pairs: equal, mean 0.031).
+  int num_samples = 400;
   /// Sampling radius as a fraction of sqrt(surface area) of each shape (0 = use num_samples).
   double radius_factor = 0.0;
   unsigned seed = 0;  ///< seeds the sampling start vertex
