@@ -1,17 +1,14 @@
 #include <spectral_corr/consistent_candidates.h>
 
 #include <catch2/catch.hpp>
+
+#include "test_helpers.h"
 #include <numeric>
 
 using namespace spectral_corr;
+using sc_test::pairwise;
 
 namespace {
-Eigen::MatrixXd pairwise(const Eigen::MatrixXd& X) {
-  Eigen::MatrixXd D(X.rows(), X.rows());
-  for (Eigen::Index i = 0; i < X.rows(); ++i) D.row(i) = (X.rowwise() - X.row(i)).rowwise().norm().transpose();
-  return D;
-}
-
 // A point set and a permuted copy of it: target point perm[i] is source point i.
 struct PermutedCopy {
   Eigen::MatrixXd Ds, Dt;

@@ -2,13 +2,10 @@
 
 #include <catch2/catch.hpp>
 
-using namespace spectral_corr;
+#include "test_helpers.h"
 
-static Eigen::MatrixXd pairwise(const Eigen::MatrixXd& X) {
-  Eigen::MatrixXd D(X.rows(), X.rows());
-  for (Eigen::Index i = 0; i < X.rows(); ++i) D.row(i) = (X.rowwise() - X.row(i)).rowwise().norm().transpose();
-  return D;
-}
+using namespace spectral_corr;
+using sc_test::pairwise;
 
 TEST_CASE("classical MDS recovers a 3D point set's distances up to rigid motion", "[mds]") {
   srand(7);

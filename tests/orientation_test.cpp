@@ -3,17 +3,13 @@
 #include <spectral_corr/procedural_meshes.h>
 
 #include <catch2/catch.hpp>
+
+#include "test_helpers.h"
 #include <numeric>
 
 using namespace spectral_corr;
+using sc_test::pairwise;
 
-namespace {
-Eigen::MatrixXd pairwise(const Eigen::MatrixXd& X) {
-  Eigen::MatrixXd D(X.rows(), X.rows());
-  for (Eigen::Index i = 0; i < X.rows(); ++i) D.row(i) = (X.rowwise() - X.row(i)).rowwise().norm().transpose();
-  return D;
-}
-}  // namespace
 
 TEST_CASE("orientation agreement: +1 for a rigid motion, -1 for a mirror map", "[orientation]") {
   const Mesh m = procedural::icosphere(3);

@@ -18,6 +18,13 @@ struct EuclideanSolver {
   Eigen::MatrixXd V_;
 };
 
+/// #n by #n Euclidean distances between the rows of X.
+inline Eigen::MatrixXd pairwise(const Eigen::MatrixXd& X) {
+  Eigen::MatrixXd D(X.rows(), X.rows());
+  for (Eigen::Index i = 0; i < X.rows(); ++i) D.row(i) = (X.rowwise() - X.row(i)).rowwise().norm().transpose();
+  return D;
+}
+
 inline bool exists(const std::string& p) {
   struct stat st {};
   return ::stat(p.c_str(), &st) == 0;

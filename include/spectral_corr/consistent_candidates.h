@@ -61,7 +61,7 @@ CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::Ma
       for (Eigen::Index l = 0; l < m; ++l) s += pair_affinity(sig_s(i, l), sig_t(j, l), params);
       if (own[static_cast<size_t>(i)] >= 0)  // leave out i's own pair: it would favour its current image
         s -= pair_affinity(sig_s(i, own[static_cast<size_t>(i)]), sig_t(j, own[static_cast<size_t>(i)]), params);
-      support(j) = keep(static_cast<int>(i), static_cast<int>(j)) ? s : 0.0;
+      support(j) = (s > 0 && keep(static_cast<int>(i), static_cast<int>(j))) ? s : 0.0;  // keep may be costly
     }
     std::iota(order.begin(), order.end(), 0);
     std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](int x, int y) {
