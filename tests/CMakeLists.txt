@@ -16,6 +16,7 @@ function(sc_add_test name)
 endfunction()
 
 # one test file per header
+sc_add_test(core_test)
 sc_add_test(geodesics_test)
 sc_add_test(mds_test)
 sc_add_test(alignment_test)
