@@ -26,9 +26,7 @@ TEST_CASE("dense map from exact anchors on a vertex-permuted copy recovers the p
     anchors[k] = k;
     dst_rows.row(k) = sh.distances_from(inverse(s.base_vertices[k])).transpose();
   }
-  DenseMapOptions d;
-  d.threads = 2;
-  const VertexMap map = dense_map(s.distances, dst_rows, anchors, anchors, s.radius, d);
+  const VertexMap map = dense_map(s.distances, dst_rows, anchors, anchors, s.radius, DenseMapOptions{}, 2);
   int correct = 0;
   for (Eigen::Index v = 0; v < map.size(); ++v) correct += (map(v) == inverse(v));
   CHECK(correct == map.size());

@@ -5,12 +5,12 @@
 #include <spectral_corr/affinity.h>
 #include <spectral_corr/assignment.h>
 #include <spectral_corr/candidates.h>
+#include <spectral_corr/core/k_smallest.h>
 #include <spectral_corr/exceptions.h>
 
 #include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <string>
 #include <vector>
 
@@ -54,7 +54,7 @@ CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::Ma
   ps.reserve(static_cast<size_t>(ns * k));
   pd.reserve(static_cast<size_t>(ns * k));
   Eigen::VectorXd support(nt);
-  std::vector<int> order(static_cast<size_t>(nt));
+  std::vector<int> order;
   for (Eigen::Index i = 0; i < ns; ++i) {
     for (Eigen::Index j = 0; j < nt; ++j) {
       double s = 0;
@@ -63,10 +63,7 @@ CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::Ma
         s -= pair_affinity(sig_s(i, own[static_cast<size_t>(i)]), sig_t(j, own[static_cast<size_t>(i)]), params);
       support(j) = (s > 0 && keep(static_cast<int>(i), static_cast<int>(j))) ? s : 0.0;  // keep may be costly
     }
-    std::iota(order.begin(), order.end(), 0);
-    std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](int x, int y) {
-      return support(x) > support(y) || (support(x) == support(y) && x < y);
-    });
+    k_smallest(static_cast<int>(nt), static_cast<int>(k), [&](int j) { return -support(j); }, order);  // largest first
     for (Eigen::Index q = 0; q < k; ++q) {
       const int j = order[static_cast<size_t>(q)];
       if (!(support(j) > 0)) break;

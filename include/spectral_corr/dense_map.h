@@ -6,9 +6,12 @@
 /// (the "signature"); its image is the target vertex whose distances to the images of those
 /// anchors match best in the least-squares sense (geodesic multilateration). Only near anchors
 /// are used because isometric distortion grows with distance, and the search is restricted to
-/// a geodesic disk around the image of the nearest anchor, found from the rows the sampling
-/// stage already computed: no new geodesic solve is needed.
+/// a geodesic disk around the image of the nearest anchor. It reads only rows computed before:
+/// the source rows of the sampling stage and the target rows from the refined anchor images
+/// (refinement.h); it solves no geodesics of its own.
 
+#include <spectral_corr/core/k_smallest.h>
+#include <spectral_corr/core/parallel.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/types.h>
 
@@ -17,7 +20,6 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <thread>
 #include <vector>
 
 namespace spectral_corr {
@@ -28,7 +30,6 @@ struct DenseMapOptions {
   /// The image of v is searched within d(v, nearest anchor) + slack_factor * r of the image of
   /// its nearest anchor (r: the target's sampling radius). Larger is safer and slower.
   double slack_factor = 2.0;
-  int threads = 1;             ///< worker threads (0 = hardware concurrency)
 };
 
 /// \brief Dense map of every source vertex from a base correspondence.
@@ -37,12 +38,13 @@ struct DenseMapOptions {
 /// \param anchor_src #m source base indices (rows of src_rows) of the matched pairs
 /// \param anchor_dst #m target base indices (rows of dst_rows), anchor_src[k] <-> anchor_dst[k]
 /// \param dst_radius sampling radius of the target (mesh units)
+/// \param threads    worker threads (0 = hardware concurrency); the result does not depend on it
 /// \return #Vs target vertex per source vertex; -1 for a source vertex that no anchor reaches
 ///         (another connected component)
 /// \throw InvalidInputError when there is no anchor
 inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixXd& dst_rows,
                            const std::vector<int>& anchor_src, const std::vector<int>& anchor_dst,
-                           double dst_radius, const DenseMapOptions& options = {}) {
+                           double dst_radius, const DenseMapOptions& options = {}, int threads = 1) {
   const size_t m = anchor_src.size();
   if (m == 0 || anchor_dst.size() != m) throw InvalidInputError("dense_map: no matched anchors");
   const Eigen::Index nvs = src_rows.cols(), nvt = dst_rows.cols();
@@ -58,21 +60,15 @@ inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixX
   // For each anchor image, the target vertices ordered by distance to it (disk queries by prefix).
   std::vector<std::vector<int>> by_distance(m);
   for (size_t k = 0; k < m; ++k) {
-    auto& order = by_distance[k];
-    order.resize(static_cast<size_t>(nvt));
-    std::iota(order.begin(), order.end(), 0);
     const auto row = T.row(static_cast<Eigen::Index>(k));
-    std::sort(order.begin(), order.end(), [&](int a, int b) { return row(a) < row(b) || (row(a) == row(b) && a < b); });
+    k_smallest(static_cast<int>(nvt), static_cast<int>(nvt), [&](int w) { return row(w); }, by_distance[k]);
   }
 
   VertexMap map(nvs);
   auto work = [&](Eigen::Index begin, Eigen::Index end) {
-    std::vector<int> anchors(m);
+    std::vector<int> anchors;
     for (Eigen::Index v = begin; v < end; ++v) {
-      std::iota(anchors.begin(), anchors.end(), 0);
-      std::partial_sort(anchors.begin(), anchors.begin() + na, anchors.end(), [&](int a, int b) {
-        return S(a, v) < S(b, v) || (S(a, v) == S(b, v) && a < b);
-      });
+      k_smallest(static_cast<int>(m), na, [&](int k) { return S(k, v); }, anchors);
       const int k1 = anchors[0];
       const double d1 = S(k1, v);
       if (!std::isfinite(d1)) {
@@ -99,12 +95,7 @@ inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixX
       map(v) = best_w;
     }
   };
-  int threads = options.threads <= 0 ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))
-                                     : options.threads;
-  threads = static_cast<int>(std::min<Eigen::Index>(threads, std::max<Eigen::Index>(1, nvs)));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t) pool.emplace_back(work, nvs * t / threads, nvs * (t + 1) / threads);
-  for (auto& th : pool) th.join();
+  parallel_for(nvs, threads, work);
   return map;
 }
 

@@ -10,13 +10,13 @@
 /// triangles are small against the bending of a near-isometric pose change, so the sign is
 /// robust; we vote over many of them.
 
+#include <spectral_corr/core/k_smallest.h>
 #include <spectral_corr/exceptions.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <vector>
 
 namespace spectral_corr {
@@ -47,7 +47,7 @@ inline Eigen::VectorXd orientation_votes(const Eigen::MatrixXd& src_points, cons
   if (m >= 3) {
     const int skip = static_cast<int>(std::max<Eigen::Index>(0, std::min<Eigen::Index>(options.skip, m - 3)));
     const int nn = static_cast<int>(std::min<Eigen::Index>(options.neighbours + skip, m - 1));
-    std::vector<int> order(static_cast<size_t>(m));
+    std::vector<int> order;
     auto triple = [](const Eigen::MatrixXd& P, const Eigen::MatrixXd& N, Eigen::Index a, Eigen::Index b,
                      Eigen::Index c) {
       const Eigen::Vector3d u = (P.row(b) - P.row(a)).transpose(), v = (P.row(c) - P.row(a)).transpose();
@@ -55,10 +55,7 @@ inline Eigen::VectorXd orientation_votes(const Eigen::MatrixXd& src_points, cons
       return scale > 0 ? N.row(a).dot(u.cross(v)) / scale : 0.0;  // sine of the angle, signed by the normal
     };
     for (Eigen::Index a = 0; a < m; ++a) {
-      std::iota(order.begin(), order.end(), 0);
-      std::partial_sort(order.begin(), order.begin() + nn + 1, order.end(), [&](int x, int y) {
-        return src_dist(a, x) < src_dist(a, y) || (src_dist(a, x) == src_dist(a, y) && x < y);
-      });
+      k_smallest(static_cast<int>(m), nn + 1, [&](int x) { return src_dist(a, x); }, order);
       for (int i = 1 + skip; i <= nn; ++i)
         for (int j = i + 1; j <= nn; ++j) {
           const int b = order[static_cast<size_t>(i)], c = order[static_cast<size_t>(j)];

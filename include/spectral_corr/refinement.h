@@ -12,6 +12,8 @@
 /// any single anchor. Each round needs one new geodesic row per anchor (from its new image);
 /// the source side needs none.
 
+#include <spectral_corr/core/k_smallest.h>
+#include <spectral_corr/core/parallel.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/types.h>
 
@@ -19,7 +21,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numeric>
+#include <string>
 #include <vector>
 
 namespace spectral_corr {
@@ -60,12 +62,9 @@ inline std::vector<int> refine_anchor_images(const Eigen::MatrixXd& anchor_src_r
   for (Eigen::Index k = 0; k < m; ++k)
     for (Eigen::Index l = 0; l < m; ++l) A(k, l) = anchor_src_rows(k, anchor_src_vertex[static_cast<size_t>(l)]);
   A = 0.5 * (A + A.transpose()).eval();
-  std::vector<int> order(static_cast<size_t>(m));
+  std::vector<int> order;
   for (Eigen::Index k = 0; k < m; ++k) {
-    std::iota(order.begin(), order.end(), 0);
-    std::partial_sort(order.begin(), order.begin() + nn + 1, order.end(), [&](int x, int y) {
-      return A(k, x) < A(k, y) || (A(k, x) == A(k, y) && x < y);
-    });
+    k_smallest(static_cast<int>(m), nn + 1, [&](int x) { return A(k, x); }, order);
     std::vector<int> voters;
     std::vector<double> weight;
     for (int i = 0; i <= nn && static_cast<int>(voters.size()) < nn; ++i)
@@ -90,6 +89,62 @@ inline std::vector<int> refine_anchor_images(const Eigen::MatrixXd& anchor_src_r
       }
     }
     out[static_cast<size_t>(k)] = best_w;
+  }
+  return out;
+}
+
+/// \brief Geodesic rows from several sources on up to \p threads threads: row i is
+/// solver.distances_from(sources[i]) (Solver::distances_from(int) must be const and thread-safe).
+/// \return #sources by #V
+template <class Solver>
+Eigen::MatrixXd distance_rows(const Solver& solver, const std::vector<int>& sources, int threads) {
+  Eigen::MatrixXd rows(static_cast<Eigen::Index>(sources.size()), solver.num_vertices());
+  parallel_for(static_cast<int>(sources.size()), threads, [&](int begin, int end) {
+    for (int i = begin; i < end; ++i) rows.row(i) = solver.distances_from(sources[static_cast<size_t>(i)]).transpose();
+  });
+  return rows;
+}
+
+/// Matched anchors with their geodesic rows, as refined by refine_anchors().
+struct RefinedAnchors {
+  std::vector<int> dst_vertex;  ///< #m target vertex of each anchor
+  Eigen::MatrixXd dst_rows;     ///< #m by #Vt geodesic rows from them, multiplied by the scale
+  int rounds = 0;               ///< rounds that moved at least one anchor
+};
+
+/// \brief The refinement driver: up to options.iterations rounds of refine_anchor_images(), each
+/// followed by one new target row per anchor that moved; stops early once no anchor moves.
+/// \param src_rows    #m by #Vs source rows of the anchors
+/// \param src_vertex  #m source vertex of each anchor
+/// \param start       the target anchors and their rows (already multiplied by \p scale)
+/// \param dst_solver  target geodesic solver (fresh rows), Solver as in distance_rows
+/// \param scale       target-to-source length ratio applied to every fresh row
+/// \param dst_radius  target sampling radius, in source units
+/// \param progress    called with one line per round (may be empty)
+template <class Solver>
+RefinedAnchors refine_anchors(const Eigen::MatrixXd& src_rows, const std::vector<int>& src_vertex,
+                              RefinedAnchors start, const Solver& dst_solver, double scale, double dst_radius,
+                              const RefinementOptions& options, int threads, const ProgressFn& progress) {
+  RefinedAnchors out = std::move(start);
+  const size_t m = out.dst_vertex.size();
+  for (int it = 0; it < options.iterations; ++it) {
+    if (progress)
+      progress("refining anchors, round " + std::to_string(it + 1) + "/" + std::to_string(options.iterations));
+    const std::vector<int> moved =
+        refine_anchor_images(src_rows, src_vertex, out.dst_rows, out.dst_vertex, dst_radius, options);
+    std::vector<int> changed, sources;
+    for (size_t k = 0; k < m; ++k)
+      if (moved[k] != out.dst_vertex[k]) {
+        changed.push_back(static_cast<int>(k));
+        sources.push_back(moved[k]);
+      }
+    if (changed.empty()) break;
+    const Eigen::MatrixXd fresh = distance_rows(dst_solver, sources, threads);
+    for (size_t i = 0; i < changed.size(); ++i) {
+      out.dst_rows.row(changed[i]) = fresh.row(static_cast<Eigen::Index>(i)) * scale;
+      out.dst_vertex[static_cast<size_t>(changed[i])] = moved[static_cast<size_t>(changed[i])];
+    }
+    ++out.rounds;
   }
   return out;
 }

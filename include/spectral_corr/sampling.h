@@ -3,6 +3,7 @@
 /// \brief Even sampling of base vertices by farthest-point geodesic sampling (paper, section 4.1).
 
 #include <spectral_corr/exceptions.h>
+#include <spectral_corr/mesh_checks.h>
 #include <spectral_corr/types.h>
 
 #include <Eigen/Core>
@@ -15,10 +16,16 @@
 
 namespace spectral_corr {
 
+/// The default number of base vertices per shape (SamplingOptions, PipelineOptions, the CLI).
+/// 400 rather than the 300 we started with: the front and back of a human differ in small parts
+/// (face, feet) that 300 samples barely resolve (FAUST 5k, 10 pairs: 2 flips at 400, 4 at 300;
+/// TOSCA 5k, 48 pairs: mean error 0.031 at both).
+inline constexpr int default_sample_count = 400;
+
 /// Options of even_sampling.
 struct SamplingOptions {
   /// Number of base vertices wanted (used when radius <= 0). Clamped to the vertex count.
-  int num_samples = 300;
+  int num_samples = default_sample_count;
   /// Geodesic radius r: sampling stops once every vertex lies within r of a base vertex.
   /// In mesh units; <= 0 means "use num_samples".
   double radius = 0.0;
@@ -130,6 +137,34 @@ Sampling even_sampling(const Solver& solver, const SamplingOptions& options,
 /// r are packed hexagonally (each base vertex owns sqrt(3)/2 r^2 of area).
 inline double radius_for_sample_count(double area, int n) {
   return std::sqrt(2.0 * area / (std::sqrt(3.0) * std::max(1, n)));
+}
+
+/// \brief The vertices sampling may use: the largest connected component (by referenced
+/// vertices) as a #V 0/1 mask. When the mesh has more than one component, a warning naming
+/// \p name is appended to \p warnings.
+inline Eigen::VectorXi largest_component_mask(const Mesh& mesh, const std::string& name,
+                                              std::vector<std::string>& warnings) {
+  Eigen::VectorXi comp;
+  const int n = connected_components(mesh, comp);
+  Eigen::VectorXi mask = Eigen::VectorXi::Ones(mesh.num_vertices());
+  if (n <= 1) return mask;
+  // count only referenced vertices: an unreferenced vertex is a component of its own
+  Eigen::VectorXi used = Eigen::VectorXi::Zero(mesh.num_vertices());
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) used(mesh.F(f, c)) = 1;
+  Eigen::VectorXi size = Eigen::VectorXi::Zero(n);
+  for (Eigen::Index v = 0; v < comp.size(); ++v)
+    if (used(v)) ++size(comp(v));
+  Eigen::Index biggest;
+  size.maxCoeff(&biggest);
+  int pieces = 0;
+  for (int c = 0; c < n; ++c) pieces += size(c) > 0;
+  for (Eigen::Index v = 0; v < comp.size(); ++v) mask(v) = (comp(v) == biggest) ? 1 : 0;
+  if (pieces > 1)
+    warnings.push_back(name + " has " + std::to_string(pieces) +
+                       " connected components: sampling the largest (" + std::to_string(size(biggest)) +
+                       " vertices); vertices elsewhere are mapped through it only if reachable, else -1");
+  return mask;
 }
 
 }  // namespace spectral_corr

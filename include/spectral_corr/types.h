@@ -4,6 +4,8 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
+#include <string>
 #include <vector>
 
 namespace spectral_corr {
@@ -20,5 +22,8 @@ struct Mesh {
 
 /// A dense point-to-point map: entry i is the target vertex of source vertex i (-1 = unmatched).
 using VertexMap = Eigen::VectorXi;
+
+/// Called with a short line at the start of each stage of long work (progress); may be empty.
+using ProgressFn = std::function<void(const std::string&)>;
 
 }  // namespace spectral_corr

@@ -21,10 +21,15 @@ void k_smallest(int n, int k, Key&& key, std::vector<int>& order) {
   order.resize(static_cast<size_t>(std::max(0, n)));
   std::iota(order.begin(), order.end(), 0);
   k = std::max(0, std::min(k, n));
-  std::partial_sort(order.begin(), order.begin() + k, order.end(), [&](int x, int y) {
+  auto less = [&](int x, int y) {
     const auto kx = key(x), ky = key(y);
     return kx < ky || (kx == ky && x < y);
-  });
+  };
+  // a full sort is faster than a heap-based partial sort of everything; same (total) order
+  if (k >= n)
+    std::sort(order.begin(), order.end(), less);
+  else
+    std::partial_sort(order.begin(), order.begin() + k, order.end(), less);
 }
 
 /// \brief The indices of the min(k, n) smallest keys, ascending (ties by index).

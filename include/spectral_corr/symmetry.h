@@ -1,0 +1,126 @@
+#pragma once
+/// \file symmetry.h
+/// \brief Symmetry composition: candidate sets seeded by a solution composed with the source's
+/// own intrinsic self-maps.
+///
+/// A near-symmetric shape has near-isometric self-maps sigma besides the identity: the left/right
+/// mirror (orientation-reversing) and, for a human, the front/back half-turn (orientation-
+/// preserving). A solution phi that is the true map g composed with one of them (phi = g o sigma,
+/// everywhere or on most of the shape) is as consistent as g at long range; phi o sigma = g then.
+/// The self-maps come from the same spectral assignment, from the source to itself (no new
+/// geodesic solve); each composition seeds a fresh candidate set that the pipeline solves and
+/// improves like any other hypothesis, and the selection (selection.h) decides.
+
+#include <spectral_corr/alignment.h>
+#include <spectral_corr/candidates.h>
+#include <spectral_corr/core/k_smallest.h>
+#include <spectral_corr/spectral_solve.h>
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <vector>
+
+namespace spectral_corr {
+
+/// Options of source_self_maps() and composed_candidates().
+struct SymmetryOptions {
+  /// The most consistent non-identity self-maps of the source kept for composition (0 = no
+  /// symmetry composition).
+  int max_self_maps = 3;
+  /// Non-identity self-alignment hypotheses (best chamfer first) solved to find the self-maps.
+  int self_alignments = 8;
+  /// A self-alignment hypothesis whose chamfer error is below this (normalized units) is the
+  /// identity rotation and is skipped.
+  double identity_chamfer = 1e-12;
+  /// A self-map that moves the base vertices less than this many source sampling radii on
+  /// average is the identity again (a small shift of it), not a symmetry.
+  double min_mean_displacement = 4.0;
+  /// A composed candidate set is tried only if at least this many source base vertices could be
+  /// seeded (sigma(i) matched by phi); fewer cannot support a spectral solve.
+  int min_seeds = 4;
+};
+
+/// A self-map of the source's base vertices with its consistency score.
+struct SelfMap {
+  BaseAssignment map;  ///< source base index → source base index
+  double consistency = 0;
+};
+
+/// \brief The source's intrinsic self-maps: the spectral assignment from the source to itself
+/// over its own self-alignment hypotheses (the identity skipped), self-maps that are the identity
+/// again dropped, the most consistent kept (at most options.max_self_maps), most consistent first.
+/// \param embedding  #N by 3 MDS embedding of the source base vertices
+/// \param unit       source length unit (sqrt of its surface area)
+/// \param radius     source sampling radius (mesh units)
+inline std::vector<SelfMap> source_self_maps(const Eigen::MatrixXd& embedding, const SampledShape& src, double unit,
+                                             double radius, const AffinityParameters& params,
+                                             const AlignmentOptions& alignment, const CandidateOptions& candidates,
+                                             const SolveOptions& solve, const SymmetryOptions& options) {
+  const Alignment self = align_embeddings(embedding, embedding, unit, unit, alignment);
+  std::vector<SelfMap> maps;
+  int tried = 0;
+  for (size_t h = 0; h < self.hypotheses.size() && tried < options.self_alignments; ++h) {
+    if (self.hypotheses[h].chamfer < options.identity_chamfer) continue;
+    ++tried;
+    const CandidateSet P = nearest_candidates(self.aligned_src(h), self.dst_points, candidates);
+    SpectralSolution sigma = solve_candidates(P, src, src, params, solve, unit);
+    const BaseAssignment& s = sigma.assignment;
+    double moved = 0;
+    for (size_t q = 0; q < s.size(); ++q) moved += src.base_distances(s.src[q], s.dst[q]);
+    if (s.size() == 0 || moved / double(s.size()) < options.min_mean_displacement * radius) continue;
+    maps.push_back({std::move(sigma.assignment), sigma.score.consistency});
+  }
+  std::stable_sort(maps.begin(), maps.end(),
+                   [](const SelfMap& x, const SelfMap& y) { return x.consistency > y.consistency; });
+  if (maps.size() > static_cast<size_t>(std::max(0, options.max_self_maps)))
+    maps.resize(static_cast<size_t>(std::max(0, options.max_self_maps)));
+  return maps;
+}
+
+/// A candidate set seeded by phi o sigma.
+struct ComposedCandidates {
+  CandidateSet candidates;
+  int seeds = 0;  ///< source base vertices i whose sigma(i) phi matches
+};
+
+/// \brief For each self-map sigma, the candidate set of phi o sigma: source base vertex i gets the
+/// k target base vertices geodesically nearest to phi(sigma(i)) (ties by index). Sets with fewer
+/// than options.min_seeds seeded vertices are left out.
+/// \param phi          a solution, source → target base indices
+/// \param dst_distances #Nt by #Nt target base-to-base distances (in source units)
+/// \param num_src      #Ns source base vertices
+/// \param k            candidates per source base vertex (clamped to [1, #Nt])
+inline std::vector<ComposedCandidates> composed_candidates(const BaseAssignment& phi,
+                                                           const std::vector<SelfMap>& self_maps,
+                                                           const Eigen::MatrixXd& dst_distances, int num_src, int k,
+                                                           const SymmetryOptions& options) {
+  const int num_dst = static_cast<int>(dst_distances.rows());
+  k = std::max(1, std::min(k, num_dst));
+  std::vector<int> image(static_cast<size_t>(num_src), -1);  // phi on source base indices
+  for (size_t q = 0; q < phi.size(); ++q) image[static_cast<size_t>(phi.src[q])] = phi.dst[q];
+  std::vector<ComposedCandidates> out;
+  std::vector<int> nearest;
+  for (const SelfMap& sigma : self_maps) {
+    std::vector<int> ps, pd;
+    int seeds = 0;
+    for (size_t q = 0; q < sigma.map.size(); ++q) {
+      const int i = sigma.map.src[q], j = image[static_cast<size_t>(sigma.map.dst[q])];
+      if (j < 0) continue;
+      ++seeds;
+      k_smallest(num_dst, k, [&](int x) { return dst_distances(j, x); }, nearest);
+      for (int c = 0; c < k; ++c) {
+        ps.push_back(i);
+        pd.push_back(nearest[static_cast<size_t>(c)]);
+      }
+    }
+    if (seeds < options.min_seeds) continue;
+    ComposedCandidates composed;
+    composed.candidates.src = Eigen::Map<Eigen::VectorXi>(ps.data(), static_cast<Eigen::Index>(ps.size()));
+    composed.candidates.dst = Eigen::Map<Eigen::VectorXi>(pd.data(), static_cast<Eigen::Index>(pd.size()));
+    composed.seeds = seeds;
+    out.push_back(std::move(composed));
+  }
+  return out;
+}
+
+}  // namespace spectral_corr
