@@ -31,6 +31,7 @@
 #include <limits>
 #include <numeric>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace spectral_corr {
@@ -131,6 +132,34 @@ inline double length_unit(const Mesh& mesh) {
   if (!(area > 0)) throw InvalidInputError("match: a mesh has zero surface area");
   return std::sqrt(area);
 }
+
+/// \brief Even sampling of both shapes, each restricted to its largest component, side by side
+/// when threads allow; fills the sample counts, radii and warnings of \p out.
+/// \throw InvalidInputError when a shape gets fewer than 4 base vertices
+template <class Solver>
+std::pair<Sampling, Sampling> sample_both(const Mesh& src, const Solver& src_solver, const Mesh& dst,
+                                          const Solver& dst_solver, const PipelineOptions& o, MatchResult& out) {
+  const Eigen::VectorXi src_mask = largest_component_mask(src, "source mesh", out.warnings);
+  const Eigen::VectorXi dst_mask = largest_component_mask(dst, "target mesh", out.warnings);
+  const Eigen::Index usable = std::min(src_mask.sum(), dst_mask.sum());
+  if (o.radius_factor <= 0 && o.num_samples > usable)
+    out.warnings.push_back("requested " + std::to_string(o.num_samples) + " samples but a mesh has only " +
+                           std::to_string(usable) + " usable vertices: using " + std::to_string(usable));
+  Sampling S, T;
+  parallel_invoke(
+      resolve_threads(o.threads) >= 2,
+      [&] { S = even_sampling(src_solver, sampling_options(o, length_unit(src)), src_mask); },
+      [&] { T = even_sampling(dst_solver, sampling_options(o, length_unit(dst)), dst_mask); });
+  out.num_src_samples = static_cast<int>(S.base_vertices.size());
+  out.num_dst_samples = static_cast<int>(T.base_vertices.size());
+  out.src_radius = S.radius;
+  out.dst_radius = T.radius;
+  if (out.num_src_samples < 4 || out.num_dst_samples < 4)
+    throw InvalidInputError("match: fewer than 4 base vertices (source " + std::to_string(out.num_src_samples) +
+                            ", target " + std::to_string(out.num_dst_samples) + "): mesh too small");
+  return {std::move(S), std::move(T)};
+}
+
 }  // namespace detail
 
 /// \brief The full pipeline over caller-provided geodesic solvers.
@@ -153,24 +182,9 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
 
   // 1. Even sampling on both shapes (side by side: they are independent).
   auto t0 = clock::now();
-  const Eigen::VectorXi src_mask = largest_component_mask(src, "source mesh", out.warnings);
-  const Eigen::VectorXi dst_mask = largest_component_mask(dst, "target mesh", out.warnings);
-  const Eigen::Index usable = std::min(src_mask.sum(), dst_mask.sum());
-  if (o.radius_factor <= 0 && o.num_samples > usable)
-    out.warnings.push_back("requested " + std::to_string(o.num_samples) + " samples but a mesh has only " +
-                           std::to_string(usable) + " usable vertices: using " + std::to_string(usable));
   say("sampling base vertices");
-  Sampling S, T;
-  parallel_invoke(
-      threads >= 2, [&] { S = even_sampling(src_solver, detail::sampling_options(o, src_unit), src_mask); },
-      [&] { T = even_sampling(dst_solver, detail::sampling_options(o, dst_unit), dst_mask); });
-  out.num_src_samples = static_cast<int>(S.base_vertices.size());
-  out.num_dst_samples = static_cast<int>(T.base_vertices.size());
-  out.src_radius = S.radius;
-  out.dst_radius = T.radius;
-  if (out.num_src_samples < 4 || out.num_dst_samples < 4)
-    throw InvalidInputError("match: fewer than 4 base vertices (source " + std::to_string(out.num_src_samples) +
-                            ", target " + std::to_string(out.num_dst_samples) + "): mesh too small");
+  const std::pair<Sampling, Sampling> samples = detail::sample_both(src, src_solver, dst, dst_solver, o, out);
+  const Sampling &S = samples.first, &T = samples.second;
   out.timings.sampling = detail::seconds_since(t0);
 
   // 2. MDS embeddings of the base-to-base distances and their alignment hypotheses.
@@ -241,22 +255,11 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
 
   // 6. Anchor refinement: move the target anchors off the base-vertex grid (refinement.h).
   t0 = clock::now();
-  const int m = static_cast<int>(chosen.size());
-  std::vector<int> anchor_src(m);
-  RefinedAnchors anchors;
-  anchors.dst_vertex.resize(m);
-  Eigen::MatrixXd src_rows(m, src.num_vertices());
-  anchors.dst_rows.resize(m, dst.num_vertices());
-  for (int k = 0; k < m; ++k) {
-    anchor_src[k] = S.base_vertices[chosen.src[k]];
-    anchors.dst_vertex[k] = T.base_vertices[chosen.dst[k]];
-    src_rows.row(k) = S.distances.row(chosen.src[k]);
-    anchors.dst_rows.row(k) = T.distances.row(chosen.dst[k]) * E.scale;
-  }
   const double dst_radius = T.radius * E.scale;  // in source units
-  anchors = refine_anchors(src_rows, anchor_src, std::move(anchors), dst_solver, E.scale, dst_radius, o.refinement,
-                           threads, o.progress);
-  out.base_src = anchor_src;
+  MatchedAnchors anchors = matched_anchors(chosen.src, chosen.dst, S.base_vertices, S.distances, T.base_vertices,
+                                           T.distances, E.scale);
+  anchors = refine_anchors(std::move(anchors), dst_solver, E.scale, dst_radius, o.refinement, threads, o.progress);
+  out.base_src = anchors.src_vertex;
   out.base_dst = anchors.dst_vertex;
   out.base_score = chosen.score;
   out.timings.refinement = detail::seconds_since(t0);
@@ -264,9 +267,9 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   // 7. Dense extension from the refined anchors.
   t0 = clock::now();
   say("dense map");
-  std::vector<int> all_anchors(m);
+  std::vector<int> all_anchors(anchors.src_vertex.size());
   std::iota(all_anchors.begin(), all_anchors.end(), 0);
-  out.map = dense_map(src_rows, anchors.dst_rows, all_anchors, all_anchors, dst_radius, o.dense, threads);
+  out.map = dense_map(anchors.src_rows, anchors.dst_rows, all_anchors, all_anchors, dst_radius, o.dense, threads);
   out.timings.dense = detail::seconds_since(t0);
   out.timings.total = detail::seconds_since(t_start);
   return out;

@@ -105,33 +105,57 @@ Eigen::MatrixXd distance_rows(const Solver& solver, const std::vector<int>& sour
   return rows;
 }
 
-/// Matched anchors with their geodesic rows, as refined by refine_anchors().
-struct RefinedAnchors {
+/// The matched anchors of a base assignment with their geodesic rows.
+struct MatchedAnchors {
+  std::vector<int> src_vertex;  ///< #m source vertex of each anchor
   std::vector<int> dst_vertex;  ///< #m target vertex of each anchor
-  Eigen::MatrixXd dst_rows;     ///< #m by #Vt geodesic rows from them, multiplied by the scale
-  int rounds = 0;               ///< rounds that moved at least one anchor
+  Eigen::MatrixXd src_rows;     ///< #m by #Vs source geodesic rows from them
+  Eigen::MatrixXd dst_rows;     ///< #m by #Vt target geodesic rows from them, multiplied by the scale
+  int refinement_rounds = 0;    ///< refine_anchors() rounds that moved at least one anchor
 };
+
+/// \brief Anchors of base pairs (src_base[k], dst_base[k]) (indices into the two base-vertex
+/// lists), with their rows taken from the samplings' distance rows (no new solve).
+/// \param src_base_vertices, dst_base_vertices  vertex ids of the base vertices
+/// \param src_base_rows  #Ns by #Vs rows of the source base vertices; dst_base_rows likewise
+/// \param scale  target-to-source length ratio applied to the target rows
+inline MatchedAnchors matched_anchors(const std::vector<int>& src_base, const std::vector<int>& dst_base,
+                                      const std::vector<int>& src_base_vertices, const Eigen::MatrixXd& src_base_rows,
+                                      const std::vector<int>& dst_base_vertices, const Eigen::MatrixXd& dst_base_rows,
+                                      double scale) {
+  if (src_base.size() != dst_base.size()) throw InvalidInputError("matched_anchors: pair lists differ in length");
+  const int m = static_cast<int>(src_base.size());
+  MatchedAnchors a;
+  a.src_vertex.resize(m);
+  a.dst_vertex.resize(m);
+  a.src_rows.resize(m, src_base_rows.cols());
+  a.dst_rows.resize(m, dst_base_rows.cols());
+  for (int k = 0; k < m; ++k) {
+    a.src_vertex[k] = src_base_vertices[src_base[k]];
+    a.dst_vertex[k] = dst_base_vertices[dst_base[k]];
+    a.src_rows.row(k) = src_base_rows.row(src_base[k]);
+    a.dst_rows.row(k) = dst_base_rows.row(dst_base[k]) * scale;
+  }
+  return a;
+}
 
 /// \brief The refinement driver: up to options.iterations rounds of refine_anchor_images(), each
 /// followed by one new target row per anchor that moved; stops early once no anchor moves.
-/// \param src_rows    #m by #Vs source rows of the anchors
-/// \param src_vertex  #m source vertex of each anchor
-/// \param start       the target anchors and their rows (already multiplied by \p scale)
+/// \param anchors     matched anchors with their rows (target rows already multiplied by \p scale)
 /// \param dst_solver  target geodesic solver (fresh rows), Solver as in distance_rows
 /// \param scale       target-to-source length ratio applied to every fresh row
 /// \param dst_radius  target sampling radius, in source units
 /// \param progress    called with one line per round (may be empty)
 template <class Solver>
-RefinedAnchors refine_anchors(const Eigen::MatrixXd& src_rows, const std::vector<int>& src_vertex,
-                              RefinedAnchors start, const Solver& dst_solver, double scale, double dst_radius,
+MatchedAnchors refine_anchors(MatchedAnchors anchors, const Solver& dst_solver, double scale, double dst_radius,
                               const RefinementOptions& options, int threads, const ProgressFn& progress) {
-  RefinedAnchors out = std::move(start);
+  MatchedAnchors out = std::move(anchors);
   const size_t m = out.dst_vertex.size();
   for (int it = 0; it < options.iterations; ++it) {
     if (progress)
       progress("refining anchors, round " + std::to_string(it + 1) + "/" + std::to_string(options.iterations));
     const std::vector<int> moved =
-        refine_anchor_images(src_rows, src_vertex, out.dst_rows, out.dst_vertex, dst_radius, options);
+        refine_anchor_images(out.src_rows, out.src_vertex, out.dst_rows, out.dst_vertex, dst_radius, options);
     std::vector<int> changed, sources;
     for (size_t k = 0; k < m; ++k)
       if (moved[k] != out.dst_vertex[k]) {
@@ -142,9 +166,9 @@ RefinedAnchors refine_anchors(const Eigen::MatrixXd& src_rows, const std::vector
     const Eigen::MatrixXd fresh = distance_rows(dst_solver, sources, threads);
     for (size_t i = 0; i < changed.size(); ++i) {
       out.dst_rows.row(changed[i]) = fresh.row(static_cast<Eigen::Index>(i)) * scale;
-      out.dst_vertex[static_cast<size_t>(changed[i])] = moved[static_cast<size_t>(changed[i])];
+      out.dst_vertex[changed[i]] = moved[changed[i]];
     }
-    ++out.rounds;
+    ++out.refinement_rounds;
   }
   return out;
 }
