@@ -6,7 +6,7 @@
 /// The paper tests the 8 sign flips; we also test the 6 axis orders, so 48 hypotheses, and
 /// score each by the symmetric nearest-neighbour (chamfer) error. Because a bilaterally
 /// symmetric shape scores its mirror image almost as well, the pipeline keeps several
-/// hypotheses and lets the isometry and orientation tests decide (see pipeline.h).
+/// hypotheses and lets the consistency and orientation tests decide (selection.h).
 
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/knn.h>
@@ -21,7 +21,9 @@ namespace spectral_corr {
 
 /// Options of align_embeddings.
 struct AlignmentOptions {
-  /// Divide each embedding by sqrt(surface area) of its mesh so shapes at different scales match.
+  /// Divide each embedding by its shape's length unit (src_scale, dst_scale) so shapes at
+  /// different scales match. The pipeline passes sqrt(area) of the source for both, the target's
+  /// divided by the target-to-source ratio (from mean geodesics by default; embedding.h).
   bool normalize_scale = true;
   /// Also test the 6 orders of the PCA axes (48 hypotheses instead of the paper's 8).
   bool test_axis_orders = true;
@@ -59,8 +61,9 @@ inline Eigen::MatrixXd to_pca_frame(const Eigen::MatrixXd& P, Eigen::Matrix3d& a
 /// \brief Align two 3D embeddings by PCA and choose among axis sign flips (and orders).
 /// \param src        #Ns by 3 source embedding (e.g. MDS of base-vertex geodesics)
 /// \param dst        #Nt by 3 target embedding
-/// \param src_scale  length unit of the source (sqrt of its surface area), used if normalize_scale
-/// \param dst_scale  same for the target
+/// \param src_scale  length unit of the source embedding, used if normalize_scale
+/// \param dst_scale  length unit of the target embedding (the same physical length as src_scale:
+///                   embed_and_align passes src_scale / relative scale)
 /// \throw InvalidInputError for fewer than 4 points or not 3 columns
 inline Alignment align_embeddings(const Eigen::MatrixXd& src, const Eigen::MatrixXd& dst, double src_scale,
                                   double dst_scale, const AlignmentOptions& options = {}) {
