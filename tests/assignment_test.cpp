@@ -22,8 +22,8 @@ TEST_CASE("greedy assignment never outputs a conflict and is maximal", "[assignm
     for (Eigen::Index p = 0; p < P.size(); ++p) scores(p) = std::uniform_real_distribution<double>(0, 1)(rng);
     const BaseAssignment a = greedy_assignment(P, scores, ns, nt);
     std::set<int> used_src(a.src.begin(), a.src.end()), used_dst(a.dst.begin(), a.dst.end());
-    CHECK(used_src.size() == a.size());  // one-to-one
-    CHECK(used_dst.size() == a.size());
+    CHECK(static_cast<int>(used_src.size()) == a.size());  // one-to-one
+    CHECK(static_cast<int>(used_dst.size()) == a.size());
     for (size_t i = 1; i < a.score.size(); ++i) CHECK(a.score[i] <= a.score[i - 1]);
     // maximal: every rejected candidate conflicts with an accepted one
     for (Eigen::Index p = 0; p < P.size(); ++p)

@@ -20,12 +20,14 @@ struct AssignmentOptions {
 };
 
 /// The sparse base correspondence: pair i matches source base vertex src[i] to target base vertex dst[i].
+/// Base-vertex indices (positions in a shape's Sampling::base_vertices) are `int` here as in
+/// CandidateSet, and so are pair counts: size() is an int like every index it bounds.
 struct BaseAssignment {
   std::vector<int> src;        ///< indices into the source base-vertex list
   std::vector<int> dst;        ///< indices into the target base-vertex list
   std::vector<double> score;   ///< the eigenvector entry that accepted the pair, decreasing
   std::vector<int> candidate;  ///< index of the accepted pair in the candidate set
-  size_t size() const { return src.size(); }
+  int size() const { return static_cast<int>(src.size()); }
 };
 
 /// \brief Take the largest entry, drop every candidate sharing its source or its target, repeat.
@@ -39,18 +41,18 @@ template <class Derived>
 BaseAssignment greedy_assignment(const CandidateSet& P, const Eigen::MatrixBase<Derived>& scores, int num_src,
                                  int num_dst, const AssignmentOptions& options = {}) {
   if (scores.size() != P.size()) throw InvalidInputError("greedy_assignment: scores and candidates differ in size");
-  std::vector<int> order(static_cast<size_t>(P.size()));
+  std::vector<int> order(P.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return scores(a) > scores(b); });
-  std::vector<char> src_used(static_cast<size_t>(num_src), 0), dst_used(static_cast<size_t>(num_dst), 0);
+  std::vector<char> src_used(num_src, 0), dst_used(num_dst, 0);
   BaseAssignment out;
   const double top = order.empty() ? 0.0 : double(scores(order[0]));
   for (int p : order) {
     const double s = scores(p);
     if (s < options.min_relative_score * top) break;
     const int i = P.src(p), j = P.dst(p);
-    if (src_used[static_cast<size_t>(i)] || dst_used[static_cast<size_t>(j)]) continue;  // conflicts with an accepted pair
-    src_used[static_cast<size_t>(i)] = dst_used[static_cast<size_t>(j)] = 1;
+    if (src_used[i] || dst_used[j]) continue;  // conflicts with an accepted pair
+    src_used[i] = dst_used[j] = 1;
     out.src.push_back(i);
     out.dst.push_back(j);
     out.score.push_back(s);

@@ -17,11 +17,12 @@ struct CandidateOptions {
 };
 
 /// The candidate set P: pair p is (src(p), dst(p)), indices into the two base-vertex lists.
-/// Pairs are grouped by source, K consecutive per source, nearest first.
+/// Pairs are grouped by source, K consecutive per source, nearest first. Base-vertex indices
+/// are `int` (as in BaseAssignment), and so is the pair count.
 struct CandidateSet {
   Eigen::VectorXi src;  ///< #P source base-vertex indices
   Eigen::VectorXi dst;  ///< #P target base-vertex indices
-  Eigen::Index size() const { return src.size(); }
+  int size() const { return static_cast<int>(src.size()); }
 };
 
 /// \brief K nearest target points of each source point (FLANN kd-tree, exact).

@@ -40,40 +40,40 @@ CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::Ma
   if (options.k < 1) throw InvalidInputError("candidates_from_assignment: k must be >= 1, got " + std::to_string(options.k));
   if (Ds.rows() != Ds.cols() || Dt.rows() != Dt.cols())
     throw InvalidInputError("candidates_from_assignment: distance matrices must be square");
-  const Eigen::Index ns = Ds.rows(), nt = Dt.rows(), m = static_cast<Eigen::Index>(a.size());
-  const Eigen::Index k = std::min<Eigen::Index>(options.k, nt);
+  const int ns = static_cast<int>(Ds.rows()), nt = static_cast<int>(Dt.rows()), m = a.size();
+  const int k = std::min(options.k, nt);
   // signatures: distances to the matched anchors, anchors along the columns
   Eigen::MatrixXd sig_s(ns, m), sig_t(nt, m);
-  for (Eigen::Index l = 0; l < m; ++l) {
-    sig_s.col(l) = Ds.col(a.src[static_cast<size_t>(l)]);
-    sig_t.col(l) = Dt.col(a.dst[static_cast<size_t>(l)]);
+  for (int l = 0; l < m; ++l) {
+    sig_s.col(l) = Ds.col(a.src[l]);
+    sig_t.col(l) = Dt.col(a.dst[l]);
   }
-  std::vector<int> own(static_cast<size_t>(ns), -1);  // anchor index of source i, if matched
-  for (Eigen::Index l = 0; l < m; ++l) own[static_cast<size_t>(a.src[static_cast<size_t>(l)])] = static_cast<int>(l);
+  std::vector<int> own(ns, -1);  // anchor index of source i, if matched
+  for (int l = 0; l < m; ++l) own[a.src[l]] = l;
   std::vector<int> ps, pd;
-  ps.reserve(static_cast<size_t>(ns * k));
-  pd.reserve(static_cast<size_t>(ns * k));
+  ps.reserve(static_cast<size_t>(ns) * k);
+  pd.reserve(static_cast<size_t>(ns) * k);
   Eigen::VectorXd support(nt);
   std::vector<int> order;
-  for (Eigen::Index i = 0; i < ns; ++i) {
-    for (Eigen::Index j = 0; j < nt; ++j) {
+  for (int i = 0; i < ns; ++i) {
+    for (int j = 0; j < nt; ++j) {
       double s = 0;
-      for (Eigen::Index l = 0; l < m; ++l) s += pair_affinity(sig_s(i, l), sig_t(j, l), params);
-      if (own[static_cast<size_t>(i)] >= 0)  // leave out i's own pair: it would favour its current image
-        s -= pair_affinity(sig_s(i, own[static_cast<size_t>(i)]), sig_t(j, own[static_cast<size_t>(i)]), params);
-      support(j) = (s > 0 && keep(static_cast<int>(i), static_cast<int>(j))) ? s : 0.0;  // keep may be costly
+      for (int l = 0; l < m; ++l) s += pair_affinity(sig_s(i, l), sig_t(j, l), params);
+      if (own[i] >= 0)  // leave out i's own pair: it would favour its current image
+        s -= pair_affinity(sig_s(i, own[i]), sig_t(j, own[i]), params);
+      support(j) = (s > 0 && keep(i, j)) ? s : 0.0;  // keep may be costly
     }
-    k_smallest(static_cast<int>(nt), static_cast<int>(k), [&](int j) { return -support(j); }, order);  // largest first
-    for (Eigen::Index q = 0; q < k; ++q) {
-      const int j = order[static_cast<size_t>(q)];
+    k_smallest(nt, k, [&](int j) { return -support(j); }, order);  // largest support first
+    for (int q = 0; q < k; ++q) {
+      const int j = order[q];
       if (!(support(j) > 0)) break;
-      ps.push_back(static_cast<int>(i));
+      ps.push_back(i);
       pd.push_back(j);
     }
   }
   CandidateSet P;
-  P.src = Eigen::Map<Eigen::VectorXi>(ps.data(), static_cast<Eigen::Index>(ps.size()));
-  P.dst = Eigen::Map<Eigen::VectorXi>(pd.data(), static_cast<Eigen::Index>(pd.size()));
+  P.src = Eigen::Map<Eigen::VectorXi>(ps.data(), ps.size());
+  P.dst = Eigen::Map<Eigen::VectorXi>(pd.data(), pd.size());
   return P;
 }
 

@@ -52,15 +52,15 @@ inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixX
   const double slack = options.slack_factor * dst_radius;
 
   // Anchor rows, gathered contiguously: S(k, v) = d_S(anchor k, v), T(k, w) = d_T(image of k, w).
-  Eigen::MatrixXd S(static_cast<Eigen::Index>(m), nvs), T(static_cast<Eigen::Index>(m), nvt);
+  Eigen::MatrixXd S(m, nvs), T(m, nvt);
   for (size_t k = 0; k < m; ++k) {
-    S.row(static_cast<Eigen::Index>(k)) = src_rows.row(anchor_src[k]);
-    T.row(static_cast<Eigen::Index>(k)) = dst_rows.row(anchor_dst[k]);
+    S.row(k) = src_rows.row(anchor_src[k]);
+    T.row(k) = dst_rows.row(anchor_dst[k]);
   }
   // For each anchor image, the target vertices ordered by distance to it (disk queries by prefix).
   std::vector<std::vector<int>> by_distance(m);
   for (size_t k = 0; k < m; ++k) {
-    const auto row = T.row(static_cast<Eigen::Index>(k));
+    const auto row = T.row(k);
     k_smallest(static_cast<int>(nvt), static_cast<int>(nvt), [&](int w) { return row(w); }, by_distance[k]);
   }
 
@@ -75,7 +75,7 @@ inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixX
         map(v) = -1;
         continue;
       }
-      const auto& order = by_distance[static_cast<size_t>(k1)];
+      const auto& order = by_distance[k1];
       const double limit = d1 + slack;
       double best = std::numeric_limits<double>::infinity();
       int best_w = order[0];
@@ -83,7 +83,7 @@ inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixX
         if (T(k1, w) > limit) break;
         double cost = 0.0;
         for (int j = 0; j < na && cost < best; ++j) {
-          const int k = anchors[static_cast<size_t>(j)];
+          const int k = anchors[j];
           const double diff = S(k, v) - T(k, w);
           cost += diff * diff;
         }

@@ -29,9 +29,9 @@ struct BaseEmbedding {
 /// The #N by #N block of base-to-base distances of a sampling, symmetrised (heat-method
 /// distances are not exactly symmetric).
 inline Eigen::MatrixXd base_to_base(const Sampling& s) {
-  const Eigen::Index n = static_cast<Eigen::Index>(s.base_vertices.size());
+  const Eigen::Index n = s.base_vertices.size();
   Eigen::MatrixXd D(n, n);
-  for (Eigen::Index j = 0; j < n; ++j) D.col(j) = s.distances.col(s.base_vertices[static_cast<size_t>(j)]);
+  for (Eigen::Index j = 0; j < n; ++j) D.col(j) = s.distances.col(s.base_vertices[j]);
   return 0.5 * (D + D.transpose());
 }
 

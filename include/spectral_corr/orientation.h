@@ -58,7 +58,7 @@ inline Eigen::VectorXd orientation_votes(const Eigen::MatrixXd& src_points, cons
       k_smallest(static_cast<int>(m), nn + 1, [&](int x) { return src_dist(a, x); }, order);
       for (int i = 1 + skip; i <= nn; ++i)
         for (int j = i + 1; j <= nn; ++j) {
-          const int b = order[static_cast<size_t>(i)], c = order[static_cast<size_t>(j)];
+          const int b = order[i], c = order[j];
           if (b == a || c == a) continue;
           const double ts = triple(src_points, src_normals, a, b, c);
           const double tt = triple(dst_points, dst_normals, a, b, c);

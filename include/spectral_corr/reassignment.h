@@ -72,20 +72,20 @@ class OrientationAgreement {
                        int neighbours)
       : A_(A), B_(B), sign_(sign) {
     const int ns = A.num_base();
-    const int m = static_cast<int>(a.size());
+    const int m = a.size();
     const int nb = std::min(neighbours, m - 1);
-    src_nb_.resize(static_cast<size_t>(ns));
-    dst_nb_.resize(static_cast<size_t>(ns));
+    src_nb_.resize(ns);
+    dst_nb_.resize(ns);
     std::vector<int> order;
     for (int i = 0; i < ns; ++i) {
       k_smallest(m, nb + 1, [&](int x) { return A.base_distances(i, a.src[x]); }, order);
-      Eigen::MatrixXd& src_nb = src_nb_[static_cast<size_t>(i)];
-      Eigen::MatrixXd& dst_nb = dst_nb_[static_cast<size_t>(i)];
+      Eigen::MatrixXd& src_nb = src_nb_[i];
+      Eigen::MatrixXd& dst_nb = dst_nb_[i];
       src_nb.resize(nb, 3);
       dst_nb.resize(nb, 3);
       int row = 0;
       for (int q = 0; q <= nb && row < nb; ++q) {
-        const int l = order[static_cast<size_t>(q)];
+        const int l = order[q];
         if (a.src[l] == i) continue;
         src_nb.row(row) = A.mesh.V.row(A.base_vertices[a.src[l]]);
         dst_nb.row(row) = B.mesh.V.row(B.base_vertices[a.dst[l]]);
@@ -101,7 +101,7 @@ class OrientationAgreement {
     const int vi = A_.base_vertices[i], vj = B_.base_vertices[j];
     const double vote = pair_orientation_vote(A_.mesh.V.row(vi).transpose(), A_.normals.row(vi).transpose(),
                                               B_.mesh.V.row(vj).transpose(), B_.normals.row(vj).transpose(),
-                                              src_nb_[static_cast<size_t>(i)], dst_nb_[static_cast<size_t>(i)]);
+                                              src_nb_[i], dst_nb_[i]);
     return sign_ * vote > 0;
   }
 

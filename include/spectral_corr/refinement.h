@@ -60,7 +60,7 @@ inline std::vector<int> refine_anchor_images(const Eigen::MatrixXd& anchor_src_r
   // anchor-to-anchor source distances (symmetrised: heat distances are not exactly symmetric)
   Eigen::MatrixXd A(m, m);
   for (Eigen::Index k = 0; k < m; ++k)
-    for (Eigen::Index l = 0; l < m; ++l) A(k, l) = anchor_src_rows(k, anchor_src_vertex[static_cast<size_t>(l)]);
+    for (Eigen::Index l = 0; l < m; ++l) A(k, l) = anchor_src_rows(k, anchor_src_vertex[l]);
   A = 0.5 * (A + A.transpose()).eval();
   std::vector<int> order;
   for (Eigen::Index k = 0; k < m; ++k) {
@@ -68,13 +68,13 @@ inline std::vector<int> refine_anchor_images(const Eigen::MatrixXd& anchor_src_r
     std::vector<int> voters;
     std::vector<double> weight;
     for (int i = 0; i <= nn && static_cast<int>(voters.size()) < nn; ++i)
-      if (order[static_cast<size_t>(i)] != k) {
-        const int l = order[static_cast<size_t>(i)];
+      if (order[i] != k) {
+        const int l = order[i];
         voters.push_back(l);
         weight.push_back(options.inverse_distance_weights ? 1.0 / (A(k, l) * A(k, l) + dst_radius * dst_radius) : 1.0);
       }
     double best = std::numeric_limits<double>::infinity();
-    int best_w = anchor_dst_vertex[static_cast<size_t>(k)];
+    int best_w = anchor_dst_vertex[k];
     for (Eigen::Index w = 0; w < nvt; ++w) {
       if (!(anchor_dst_rows(k, w) <= search)) continue;
       double cost = 0;
@@ -88,7 +88,7 @@ inline std::vector<int> refine_anchor_images(const Eigen::MatrixXd& anchor_src_r
         best_w = static_cast<int>(w);
       }
     }
-    out[static_cast<size_t>(k)] = best_w;
+    out[k] = best_w;
   }
   return out;
 }
@@ -98,9 +98,9 @@ inline std::vector<int> refine_anchor_images(const Eigen::MatrixXd& anchor_src_r
 /// \return #sources by #V
 template <class Solver>
 Eigen::MatrixXd distance_rows(const Solver& solver, const std::vector<int>& sources, int threads) {
-  Eigen::MatrixXd rows(static_cast<Eigen::Index>(sources.size()), solver.num_vertices());
+  Eigen::MatrixXd rows(sources.size(), solver.num_vertices());
   parallel_for(static_cast<int>(sources.size()), threads, [&](int begin, int end) {
-    for (int i = begin; i < end; ++i) rows.row(i) = solver.distances_from(sources[static_cast<size_t>(i)]).transpose();
+    for (int i = begin; i < end; ++i) rows.row(i) = solver.distances_from(sources[i]).transpose();
   });
   return rows;
 }
@@ -165,7 +165,7 @@ MatchedAnchors refine_anchors(MatchedAnchors anchors, const Solver& dst_solver, 
     if (changed.empty()) break;
     const Eigen::MatrixXd fresh = distance_rows(dst_solver, sources, threads);
     for (size_t i = 0; i < changed.size(); ++i) {
-      out.dst_rows.row(changed[i]) = fresh.row(static_cast<Eigen::Index>(i)) * scale;
+      out.dst_rows.row(changed[i]) = fresh.row(i) * scale;
       out.dst_vertex[changed[i]] = moved[changed[i]];
     }
     ++out.refinement_rounds;

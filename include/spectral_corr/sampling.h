@@ -116,8 +116,8 @@ Sampling even_sampling(const Solver& solver, const SamplingOptions& options,
     if (options.radius > 0 && cand_d < options.radius) break;
     next = cand;
   }
-  out.distances.resize(static_cast<Eigen::Index>(rows.size()), nv);
-  for (size_t i = 0; i < rows.size(); ++i) out.distances.row(static_cast<Eigen::Index>(i)) = rows[i].transpose();
+  out.distances.resize(rows.size(), nv);
+  for (size_t i = 0; i < rows.size(); ++i) out.distances.row(i) = rows[i].transpose();
   if (out.radius <= 0 && out.base_vertices.size() >= 2) {
     // every eligible vertex is a base vertex (covering radius 0): report the mean spacing instead,
     // the length scale later stages need
@@ -125,7 +125,7 @@ Sampling even_sampling(const Solver& solver, const SamplingOptions& options,
     for (size_t i = 0; i < out.base_vertices.size(); ++i) {
       double nearest_other = inf;
       for (size_t j = 0; j < out.base_vertices.size(); ++j)
-        if (j != i) nearest_other = std::min(nearest_other, out.distances(static_cast<Eigen::Index>(i), out.base_vertices[j]));
+        if (j != i) nearest_other = std::min(nearest_other, out.distances(i, out.base_vertices[j]));
       if (std::isfinite(nearest_other)) sum += nearest_other;
     }
     out.radius = sum / double(out.base_vertices.size());

@@ -70,8 +70,8 @@ struct SolveOptions {
 inline double isometric_error(const BaseAssignment& a, const Eigen::MatrixXd& Ds, const Eigen::MatrixXd& Dt) {
   double sum = 0;
   size_t count = 0;
-  for (size_t k = 0; k < a.size(); ++k)
-    for (size_t l = k + 1; l < a.size(); ++l) {
+  for (int k = 0; k < a.size(); ++k)
+    for (int l = k + 1; l < a.size(); ++l) {
       sum += std::abs(Ds(a.src[k], a.src[l]) - Dt(a.dst[k], a.dst[l]));
       ++count;
     }
@@ -83,8 +83,8 @@ inline double isometric_error(const BaseAssignment& a, const Eigen::MatrixXd& Ds
 inline double consistency_score(const BaseAssignment& a, const Eigen::MatrixXd& Ds, const Eigen::MatrixXd& Dt,
                                 const AffinityParameters& params, int num_src) {
   double sum = 0;
-  for (size_t k = 0; k < a.size(); ++k)
-    for (size_t l = 0; l < a.size(); ++l)
+  for (int k = 0; k < a.size(); ++k)
+    for (int l = 0; l < a.size(); ++l)
       if (k != l) sum += pair_affinity(Ds(a.src[k], a.src[l]), Dt(a.dst[k], a.dst[l]), params);
   return sum / (double(num_src) * num_src * params.c);
 }
@@ -96,15 +96,15 @@ inline double consistency_score(const BaseAssignment& a, const Eigen::MatrixXd& 
 inline Eigen::VectorXd assignment_orientation_votes(const BaseAssignment& a, const SampledShape& A,
                                                     const SampledShape& B, const OrientationOptions& options,
                                                     Eigen::VectorXd* weight) {
-  const Eigen::Index m = static_cast<Eigen::Index>(a.size());
+  const int m = a.size();
   Eigen::MatrixXd ap(m, 3), an(m, 3), bp(m, 3), bn(m, 3), dist(m, m);
-  for (Eigen::Index k = 0; k < m; ++k) {
+  for (int k = 0; k < m; ++k) {
     const int va = A.base_vertices[a.src[k]], vb = B.base_vertices[a.dst[k]];
     ap.row(k) = A.mesh.V.row(va);
     an.row(k) = A.normals.row(va);
     bp.row(k) = B.mesh.V.row(vb);
     bn.row(k) = B.normals.row(vb);
-    for (Eigen::Index l = 0; l < m; ++l) dist(k, l) = A.base_distances(a.src[k], a.src[l]);
+    for (int l = 0; l < m; ++l) dist(k, l) = A.base_distances(a.src[k], a.src[l]);
   }
   return orientation_votes(ap, an, bp, bn, dist, options, weight);
 }
@@ -141,7 +141,7 @@ inline SpectralSolution solve_candidates(const CandidateSet& P, const SampledSha
   out.stats.eigen_iterations = lead.iterations;
   out.stats.eigenvalue = lead.value;
   out.assignment = greedy_assignment(P, lead.vector, A.num_base(), B.num_base(), options.assignment);
-  out.stats.matched = static_cast<int>(out.assignment.size());
+  out.stats.matched = out.assignment.size();
   out.score = score_assignment(out.assignment, A, B, params, options.orientation, length_unit);
   return out;
 }

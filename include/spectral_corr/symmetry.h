@@ -66,14 +66,14 @@ inline std::vector<SelfMap> source_self_maps(const Eigen::MatrixXd& embedding, c
     SpectralSolution sigma = solve_candidates(P, src, src, params, solve, unit);
     const BaseAssignment& s = sigma.assignment;
     double moved = 0;
-    for (size_t q = 0; q < s.size(); ++q) moved += src.base_distances(s.src[q], s.dst[q]);
+    for (int q = 0; q < s.size(); ++q) moved += src.base_distances(s.src[q], s.dst[q]);
     if (s.size() == 0 || moved / double(s.size()) < options.min_mean_displacement * radius) continue;
     maps.push_back({std::move(sigma.assignment), sigma.score.consistency});
   }
   std::stable_sort(maps.begin(), maps.end(),
                    [](const SelfMap& x, const SelfMap& y) { return x.consistency > y.consistency; });
-  if (maps.size() > static_cast<size_t>(std::max(0, options.max_self_maps)))
-    maps.resize(static_cast<size_t>(std::max(0, options.max_self_maps)));
+  const size_t keep = std::max(0, options.max_self_maps);
+  if (maps.size() > keep) maps.resize(keep);
   return maps;
 }
 
@@ -96,27 +96,27 @@ inline std::vector<ComposedCandidates> composed_candidates(const BaseAssignment&
                                                            const SymmetryOptions& options) {
   const int num_dst = static_cast<int>(dst_distances.rows());
   k = std::max(1, std::min(k, num_dst));
-  std::vector<int> image(static_cast<size_t>(num_src), -1);  // phi on source base indices
-  for (size_t q = 0; q < phi.size(); ++q) image[static_cast<size_t>(phi.src[q])] = phi.dst[q];
+  std::vector<int> image(num_src, -1);  // phi on source base indices
+  for (int q = 0; q < phi.size(); ++q) image[phi.src[q]] = phi.dst[q];
   std::vector<ComposedCandidates> out;
   std::vector<int> nearest;
   for (const SelfMap& sigma : self_maps) {
     std::vector<int> ps, pd;
     int seeds = 0;
-    for (size_t q = 0; q < sigma.map.size(); ++q) {
-      const int i = sigma.map.src[q], j = image[static_cast<size_t>(sigma.map.dst[q])];
+    for (int q = 0; q < sigma.map.size(); ++q) {
+      const int i = sigma.map.src[q], j = image[sigma.map.dst[q]];
       if (j < 0) continue;
       ++seeds;
       k_smallest(num_dst, k, [&](int x) { return dst_distances(j, x); }, nearest);
       for (int c = 0; c < k; ++c) {
         ps.push_back(i);
-        pd.push_back(nearest[static_cast<size_t>(c)]);
+        pd.push_back(nearest[c]);
       }
     }
     if (seeds < options.min_seeds) continue;
     ComposedCandidates composed;
-    composed.candidates.src = Eigen::Map<Eigen::VectorXi>(ps.data(), static_cast<Eigen::Index>(ps.size()));
-    composed.candidates.dst = Eigen::Map<Eigen::VectorXi>(pd.data(), static_cast<Eigen::Index>(pd.size()));
+    composed.candidates.src = Eigen::Map<Eigen::VectorXi>(ps.data(), ps.size());
+    composed.candidates.dst = Eigen::Map<Eigen::VectorXi>(pd.data(), pd.size());
     composed.seeds = seeds;
     out.push_back(std::move(composed));
   }
