@@ -39,8 +39,21 @@ target_link_libraries(spectral_corr_headers INTERFACE Eigen3::Eigen Spectra::Spe
 
 # ---- compiled part: the stages behind OpenMesh, CGAL and FLANN -------------------------------
 # CGAL is instantiated in geodesics_cgal.cpp only: it dominates compile time.
+# The mesh reader and writer, one file per format (OpenMesh in openmesh_reader.cpp only, zlib in
+# gzip.cpp only); fuzz/CMakeLists.txt compiles the same list again with instrumentation.
+set(SPECTRAL_CORR_IO_SOURCES
+  ${PROJECT_SOURCE_DIR}/src/io/reader.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/writer.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/raw_mesh.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/tokens.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/gzip.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/off.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/obj.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/ply.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/stl.cpp
+  ${PROJECT_SOURCE_DIR}/src/io/openmesh_reader.cpp)
 add_library(spectral_corr
-  src/mesh_io.cpp
+  ${SPECTRAL_CORR_IO_SOURCES}
   src/mesh_checks.cpp
   src/geodesics_cgal.cpp
   src/knn_flann.cpp

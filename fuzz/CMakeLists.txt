@@ -8,7 +8,7 @@ endif()
 set(_sc_fuzz_san -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
 
 add_library(sc_fuzz_mesh_io STATIC
-  ${PROJECT_SOURCE_DIR}/src/mesh_io.cpp
+  ${SPECTRAL_CORR_IO_SOURCES}
   ${PROJECT_SOURCE_DIR}/src/mesh_checks.cpp)
 target_link_libraries(sc_fuzz_mesh_io PUBLIC spectral_corr_headers PRIVATE OpenMeshCore ZLIB::ZLIB)
 target_compile_options(sc_fuzz_mesh_io PRIVATE -fsanitize=fuzzer-no-link ${_sc_fuzz_san})
