@@ -12,6 +12,7 @@
 ///    concurrent queries never share an engine. A pool holds at most as many engines as there
 ///    were concurrent queries on that component (one per thread of a batch).
 
+#include <spectral_corr/core/union_find.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/geodesics.h>
 
@@ -34,7 +35,6 @@
 #include <functional>
 #include <limits>
 #include <mutex>
-#include <numeric>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -230,12 +230,47 @@ void check_mesh(const Mesh& mesh) {
   }
 }
 
-int find_root(std::vector<int>& parent, int x) {
-  while (parent[static_cast<size_t>(x)] != x) {
-    parent[static_cast<size_t>(x)] = parent[static_cast<size_t>(parent[static_cast<size_t>(x)])];
-    x = parent[static_cast<size_t>(x)];
+/// Copy the mesh's part of a component (global_vertex and global_face set) in local indices, then
+/// normalize it: centre, then scale so that the mean edge length is 1. The heat method's time step,
+/// mass matrix and gradients all scale with the mesh; on meshes scaled far from unit size its
+/// intermediate values under/overflow. Distances are scaled back on output.
+/// \throw InvalidInputError all faces degenerate; for HeatDirect, any face degenerate
+void fill_component(const Mesh& mesh, const std::vector<int>& local_index, GeodesicMethod method, Component& comp) {
+  const auto ncv = static_cast<Eigen::Index>(comp.global_vertex.size());
+  const auto ncf = static_cast<Eigen::Index>(comp.global_face.size());
+  comp.V.resize(ncv, 3);
+  for (Eigen::Index i = 0; i < ncv; ++i) comp.V.row(i) = mesh.V.row(comp.global_vertex[static_cast<size_t>(i)]);
+  comp.F.resize(ncf, 3);
+  for (Eigen::Index f = 0; f < ncf; ++f)
+    for (int k = 0; k < 3; ++k)
+      comp.F(f, k) = local_index[static_cast<size_t>(mesh.F(comp.global_face[static_cast<size_t>(f)], k))];
+  const Eigen::RowVector3d centre = comp.V.colwise().mean();
+  comp.V.rowwise() -= centre;
+  double edge_sum = 0;
+  double max_area2 = 0;
+  for (Eigen::Index f = 0; f < ncf; ++f) {
+    const Eigen::Vector3d a = comp.V.row(comp.F(f, 0)), b = comp.V.row(comp.F(f, 1)), c = comp.V.row(comp.F(f, 2));
+    edge_sum += (b - a).norm() + (c - b).norm() + (a - c).norm();
+    max_area2 = std::max(max_area2, (b - a).cross(c - a).squaredNorm());
   }
-  return x;
+  const double mean_edge = edge_sum / (3.0 * static_cast<double>(ncf));
+  if (!(mean_edge > 0) || !std::isfinite(mean_edge) || !(max_area2 > 0)) {
+    throw InvalidInputError("geodesics: component with face " + std::to_string(comp.global_face[0]) +
+                            " has zero area (all its faces are degenerate)");
+  }
+  comp.scale = mean_edge;
+  comp.V /= mean_edge;
+  if (method == GeodesicMethod::HeatDirect) {
+    // Direct mode divides by face areas: a degenerate face gives NaN everywhere.
+    for (Eigen::Index f = 0; f < ncf; ++f) {
+      const Eigen::Vector3d a = comp.V.row(comp.F(f, 0)), b = comp.V.row(comp.F(f, 1)), c = comp.V.row(comp.F(f, 2));
+      const double l2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+      if ((b - a).cross(c - a).norm() <= 1e-12 * l2)
+        throw InvalidInputError("geodesics (heat-direct): face " +
+                                std::to_string(comp.global_face[static_cast<size_t>(f)]) +
+                                " is degenerate (zero area); use the intrinsic Delaunay heat method");
+    }
+  }
 }
 
 }  // namespace
@@ -253,6 +288,55 @@ struct GeodesicSolver::Impl {
   /// per component: exact engines, built only when a heat solve fails (see query)
   std::vector<std::unique_ptr<EnginePool>> fallback_pools;
   mutable std::atomic<long> num_fallbacks{0};
+
+  /// Connected components of the face graph (union-find over face corners), numbered in order of
+  /// their first (smallest) referenced vertex; sets component_of, local_index, and each
+  /// component's global_vertex (ascending) and global_face (ascending).
+  void split_into_components(const Mesh& mesh) {
+    const Eigen::Index nv = mesh.V.rows();
+    UnionFind sets(static_cast<int>(nv));
+    std::vector<char> referenced(static_cast<size_t>(nv), 0);
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) {
+        referenced[static_cast<size_t>(mesh.F(f, k))] = 1;
+        if (k > 0) sets.unite(mesh.F(f, 0), mesh.F(f, k));
+      }
+    component_of.assign(static_cast<size_t>(nv), -1);
+    local_index.assign(static_cast<size_t>(nv), -1);
+    std::vector<int> root_component(static_cast<size_t>(nv), -1);
+    for (Eigen::Index v = 0; v < nv; ++v) {
+      if (!referenced[static_cast<size_t>(v)]) continue;
+      int& c = root_component[static_cast<size_t>(sets.find(static_cast<int>(v)))];
+      if (c < 0) {
+        c = static_cast<int>(components.size());
+        components.push_back(std::make_unique<Component>());
+      }
+      Component& comp = *components[static_cast<size_t>(c)];
+      component_of[static_cast<size_t>(v)] = c;
+      local_index[static_cast<size_t>(v)] = static_cast<int>(comp.global_vertex.size());
+      comp.global_vertex.push_back(static_cast<int>(v));
+    }
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+      components[static_cast<size_t>(component_of[static_cast<size_t>(mesh.F(f, 0))])]->global_face.push_back(f);
+  }
+
+  /// One engine per component now: factorization happens in the constructor, errors surface here.
+  void build_pools() {
+    pools.reserve(components.size());
+    for (auto& cp : components) {
+      auto pool = std::make_unique<EnginePool>(cp.get(), method);
+      try {
+        pool->give_back(make_engine(*cp, method));
+      } catch (const InvalidInputError&) {
+        throw;
+      } catch (const std::exception& e) {
+        throw SolverError("geodesics (" + to_string(method) + "): building the solver for the component with face " +
+                          std::to_string(cp->global_face[0]) + " failed: " + e.what());
+      }
+      pools.push_back(std::move(pool));
+      fallback_pools.push_back(std::make_unique<EnginePool>(cp.get(), GeodesicMethod::Exact));  // empty
+    }
+  }
 
   /// Solve on component \p c with engines from \p pool; false when the result is not plausible.
   static bool solve_checked(EnginePool& pool, const Component& comp, int local_source, std::vector<double>& out,
@@ -311,97 +395,10 @@ GeodesicSolver::GeodesicSolver(const Mesh& mesh, GeodesicMethod method) : impl_(
   check_mesh(mesh);
   Impl& im = *impl_;
   im.method = method;
-  const Eigen::Index nv = mesh.V.rows();
-  im.num_vertices = nv;
-
-  // connected components of the face graph (union-find over face corners)
-  std::vector<int> parent(static_cast<size_t>(nv));
-  std::iota(parent.begin(), parent.end(), 0);
-  std::vector<char> referenced(static_cast<size_t>(nv), 0);
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-    const int r0 = find_root(parent, mesh.F(f, 0));
-    for (int k = 0; k < 3; ++k) referenced[static_cast<size_t>(mesh.F(f, k))] = 1;
-    for (int k = 1; k < 3; ++k) {
-      const int rk = find_root(parent, mesh.F(f, k));
-      if (rk != r0) parent[static_cast<size_t>(rk)] = find_root(parent, r0);
-    }
-  }
-  im.component_of.assign(static_cast<size_t>(nv), -1);
-  im.local_index.assign(static_cast<size_t>(nv), -1);
-  std::vector<int> root_component(static_cast<size_t>(nv), -1);
-  for (Eigen::Index v = 0; v < nv; ++v) {
-    if (!referenced[static_cast<size_t>(v)]) continue;
-    const int r = find_root(parent, static_cast<int>(v));
-    int& c = root_component[static_cast<size_t>(r)];
-    if (c < 0) {
-      c = static_cast<int>(im.components.size());
-      im.components.push_back(std::make_unique<Component>());
-    }
-    Component& comp = *im.components[static_cast<size_t>(c)];
-    im.component_of[static_cast<size_t>(v)] = c;
-    im.local_index[static_cast<size_t>(v)] = static_cast<int>(comp.global_vertex.size());
-    comp.global_vertex.push_back(static_cast<int>(v));
-  }
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-    im.components[static_cast<size_t>(im.component_of[static_cast<size_t>(mesh.F(f, 0))])]->global_face.push_back(f);
-
-  for (auto& cp : im.components) {
-    Component& comp = *cp;
-    const auto ncv = static_cast<Eigen::Index>(comp.global_vertex.size());
-    const auto ncf = static_cast<Eigen::Index>(comp.global_face.size());
-    comp.V.resize(ncv, 3);
-    for (Eigen::Index i = 0; i < ncv; ++i) comp.V.row(i) = mesh.V.row(comp.global_vertex[static_cast<size_t>(i)]);
-    comp.F.resize(ncf, 3);
-    for (Eigen::Index f = 0; f < ncf; ++f)
-      for (int k = 0; k < 3; ++k)
-        comp.F(f, k) = im.local_index[static_cast<size_t>(mesh.F(comp.global_face[static_cast<size_t>(f)], k))];
-    // Normalize: centre, then scale so that the mean edge length is 1. The heat method's time
-    // step, mass matrix and gradients all scale with the mesh; on meshes scaled far from unit
-    // size its intermediate values under/overflow. Distances are scaled back on output.
-    const Eigen::RowVector3d centre = comp.V.colwise().mean();
-    comp.V.rowwise() -= centre;
-    double edge_sum = 0;
-    double max_area2 = 0;
-    for (Eigen::Index f = 0; f < ncf; ++f) {
-      const Eigen::Vector3d a = comp.V.row(comp.F(f, 0)), b = comp.V.row(comp.F(f, 1)), c = comp.V.row(comp.F(f, 2));
-      edge_sum += (b - a).norm() + (c - b).norm() + (a - c).norm();
-      max_area2 = std::max(max_area2, (b - a).cross(c - a).squaredNorm());
-    }
-    const double mean_edge = edge_sum / (3.0 * static_cast<double>(ncf));
-    if (!(mean_edge > 0) || !std::isfinite(mean_edge) || !(max_area2 > 0)) {
-      throw InvalidInputError("geodesics: component with face " + std::to_string(comp.global_face[0]) +
-                              " has zero area (all its faces are degenerate)");
-    }
-    comp.scale = mean_edge;
-    comp.V /= mean_edge;
-    if (method == GeodesicMethod::HeatDirect) {
-      // Direct mode divides by face areas: a degenerate face gives NaN everywhere.
-      for (Eigen::Index f = 0; f < ncf; ++f) {
-        const Eigen::Vector3d a = comp.V.row(comp.F(f, 0)), b = comp.V.row(comp.F(f, 1)), c = comp.V.row(comp.F(f, 2));
-        const double l2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
-        if ((b - a).cross(c - a).norm() <= 1e-12 * l2)
-          throw InvalidInputError("geodesics (heat-direct): face " +
-                                  std::to_string(comp.global_face[static_cast<size_t>(f)]) +
-                                  " is degenerate (zero area); use the intrinsic Delaunay heat method");
-      }
-    }
-  }
-
-  // one engine per component now: factorization happens in the constructor, errors surface here
-  im.pools.reserve(im.components.size());
-  for (auto& cp : im.components) {
-    auto pool = std::make_unique<EnginePool>(cp.get(), method);
-    try {
-      pool->give_back(make_engine(*cp, method));
-    } catch (const InvalidInputError&) {
-      throw;
-    } catch (const std::exception& e) {
-      throw SolverError("geodesics (" + to_string(method) + "): building the solver for the component with face " +
-                        std::to_string(cp->global_face[0]) + " failed: " + e.what());
-    }
-    im.pools.push_back(std::move(pool));
-    im.fallback_pools.push_back(std::make_unique<EnginePool>(cp.get(), GeodesicMethod::Exact));  // empty
-  }
+  im.num_vertices = mesh.V.rows();
+  im.split_into_components(mesh);
+  for (auto& cp : im.components) fill_component(mesh, im.local_index, method, *cp);
+  im.build_pools();
 }
 
 GeodesicSolver::~GeodesicSolver() = default;

@@ -1,6 +1,7 @@
 /// \file mesh_checks.cpp
 /// \brief Mesh validation and small topology utilities: plain Eigen and the standard library only.
 
+#include <spectral_corr/core/union_find.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/mesh_checks.h>
 
@@ -9,7 +10,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <numeric>
 #include <queue>
 #include <sstream>
 #include <unordered_map>
@@ -138,28 +138,19 @@ void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degene
 
 int connected_components(const Mesh& mesh, Eigen::VectorXi& vertex_component) {
   const Eigen::Index nv = mesh.V.rows();
-  std::vector<int> parent(static_cast<size_t>(nv));
-  std::iota(parent.begin(), parent.end(), 0);
-  auto find = [&](int x) {
-    while (parent[x] != x) {
-      parent[x] = parent[parent[x]];
-      x = parent[x];
-    }
-    return x;
-  };
+  UnionFind sets(static_cast<int>(nv));
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
     for (int c = 0; c < 3; ++c) {
       const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
       if (a < 0 || b < 0 || a >= nv || b >= nv) throw InvalidInputError("connected_components: index out of range");
-      const int ra = find(a), rb = find(b);
-      if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+      sets.unite(a, b);
     }
   // number components in order of their smallest vertex index (deterministic)
   vertex_component.resize(nv);
   std::vector<int> id(static_cast<size_t>(nv), -1);
   int count = 0;
   for (Eigen::Index v = 0; v < nv; ++v) {
-    const int r = find(static_cast<int>(v));
+    const int r = sets.find(static_cast<int>(v));
     if (id[r] < 0) id[r] = count++;
     vertex_component(v) = id[r];
   }
