@@ -12,6 +12,7 @@
 ///    concurrent queries never share an engine. A pool holds at most as many engines as there
 ///    were concurrent queries on that component (one per thread of a batch).
 
+#include <spectral_corr/core/parallel.h>
 #include <spectral_corr/core/union_find.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/geodesics.h>
@@ -37,7 +38,6 @@
 #include <mutex>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <utility>
 
 namespace spectral_corr {
@@ -431,36 +431,25 @@ Eigen::MatrixXd GeodesicSolver::distances_from(const std::vector<int>& sources, 
       throw InvalidInputError("geodesics: sources[" + std::to_string(i) + "] = " + std::to_string(sources[i]) +
                               " outside [0, " + std::to_string(impl_->num_vertices) + ")");
   if (threads < 0) throw InvalidInputError("geodesics: threads = " + std::to_string(threads) + " must be >= 0");
-  if (threads == 0) threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  threads = std::min<int>(threads, static_cast<int>(sources.size()));
+  threads = std::min<int>(resolve_threads(threads), static_cast<int>(sources.size()));
 
   const auto ns = static_cast<Eigen::Index>(sources.size());
   Eigen::MatrixXd D(ns, impl_->num_vertices);
+  // `threads` workers (one chunk each) take the next source until none is left: solves differ in
+  // cost (an exact fallback is far slower), so sources are not split into fixed ranges. The first
+  // failure stops the other workers; parallel_for joins them all and rethrows it.
   std::atomic<size_t> next{0};
   std::atomic<bool> failed{false};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto work = [&]() {
-    for (size_t i = next++; i < sources.size() && !failed; i = next++) {
-      try {
+  parallel_for(threads, threads, [&](int, int) {
+    try {
+      for (size_t i = next++; i < sources.size() && !failed; i = next++)
         // row i of a column-major #S by #V matrix: stride #S
         impl_->query(sources[i], D.data() + static_cast<Eigen::Index>(i), ns);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        failed = true;
-      }
+    } catch (...) {
+      failed = true;
+      throw;
     }
-  };
-  if (threads <= 1) {
-    work();
-  } else {
-    std::vector<std::thread> pool;
-    pool.reserve(static_cast<size_t>(threads));
-    for (int t = 0; t < threads; ++t) pool.emplace_back(work);
-    for (auto& t : pool) t.join();
-  }
-  if (error) std::rethrow_exception(error);
+  });
   return D;
 }
 

@@ -1,13 +1,13 @@
 // FLANN is used only in this translation unit.
+#include <spectral_corr/core/k_smallest.h>
+#include <spectral_corr/core/parallel.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/knn.h>
 
 #include <flann/flann.hpp>
 
 #include <algorithm>
-#include <numeric>
 #include <string>
-#include <thread>
 #include <vector>
 
 namespace spectral_corr {
@@ -75,7 +75,7 @@ KnnResult KnnIndex::query(const Eigen::MatrixXd& queries, int k, int threads) co
   result.indices.resize(nq, k);
   result.squared_dist.resize(nq, k);
   if (nq == 0) return result;
-  if (threads <= 0) threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = resolve_threads(threads);
 
   if (impl_->tree) {
     std::vector<double> q(static_cast<size_t>(queries.size()));
@@ -101,18 +101,14 @@ KnnResult KnnIndex::query(const Eigen::MatrixXd& queries, int k, int threads) co
     const Eigen::VectorXd pn = P.rowwise().squaredNorm();
     auto run = [&](Eigen::Index begin, Eigen::Index end) {
       const Eigen::Index block = 256;
-      std::vector<int> order(static_cast<size_t>(P.rows()));
+      std::vector<int> order;  // k_smallest's buffer, reused per query
       for (Eigen::Index b = begin; b < end; b += block) {
         const Eigen::Index nb = std::min(block, end - b);
         Eigen::MatrixXd d2 = -2.0 * P * queries.middleRows(b, nb).transpose();  // #P by nb
         d2.colwise() += pn;
         for (Eigen::Index c = 0; c < nb; ++c) {
           const double qn = queries.row(b + c).squaredNorm();
-          std::iota(order.begin(), order.end(), 0);
-          auto less = [&](int x, int y) {
-            return d2(x, c) < d2(y, c) || (d2(x, c) == d2(y, c) && x < y);
-          };
-          std::partial_sort(order.begin(), order.begin() + k, order.end(), less);
+          k_smallest(static_cast<int>(P.rows()), k, [&](int x) { return d2(x, c); }, order);
           for (int j = 0; j < k; ++j) {
             result.indices(b + c, j) = order[static_cast<size_t>(j)];
             result.squared_dist(b + c, j) = std::max(0.0, d2(order[static_cast<size_t>(j)], c) + qn);
@@ -120,11 +116,7 @@ KnnResult KnnIndex::query(const Eigen::MatrixXd& queries, int k, int threads) co
         }
       }
     };
-    const int nt = static_cast<int>(std::min<Eigen::Index>(threads, nq));
-    std::vector<std::thread> pool;
-    for (int t = 0; t < nt; ++t)
-      pool.emplace_back(run, nq * t / nt, nq * (t + 1) / nt);
-    for (auto& th : pool) th.join();
+    parallel_for(nq, threads, run);
   }
   sort_rows(result);
   return result;

@@ -3,6 +3,7 @@
 /// \brief The Princeton protocol (Kim, Lipman, Funkhouser 2011): geodesic error of a map on the
 /// target, normalized by sqrt(area), with the left/right symmetric flip optionally accepted.
 
+#include <spectral_corr/core/parallel.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/types.h>
 
@@ -10,11 +11,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <exception>
 #include <map>
-#include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 namespace spectral_corr {
@@ -87,7 +85,8 @@ inline void summarize(Evaluation& ev, const std::vector<double>& e) {
 /// \param gt            pairs to evaluate (indices checked against the map and the target)
 /// \param dst_solver    geodesic solver of the target
 /// \param dst_area      surface area of the target
-/// \param threads       worker threads for the solves (Solver::distances_from must be thread-safe)
+/// \param threads       worker threads for the solves, below 1 means 1 (Solver::distances_from must be
+///                      thread-safe)
 /// \throw InvalidInputError for indices out of range or inconsistent sizes
 template <class Solver>
 Evaluation evaluate_map(const VertexMap& map, const GroundTruth& gt, const Solver& dst_solver, double dst_area,
@@ -118,10 +117,8 @@ Evaluation evaluate_map(const VertexMap& map, const GroundTruth& gt, const Solve
     const int p = map(gt.src[k]);
     if (p >= 0 && p < nt) pairs_of[row_of[p]].push_back(k);
   }
-  std::exception_ptr err;
-  std::mutex err_mutex;
-  auto work = [&](size_t begin, size_t end) {
-    try {
+  // threads <= 0 means one thread here (not all cores, as resolve_threads would make it)
+  parallel_for(sources.size(), std::max(1, threads), [&](size_t begin, size_t end) {
     for (size_t r = begin; r < end; ++r) {
       const Eigen::VectorXd d = dst_solver.distances_from(sources[r]);
       for (size_t k : pairs_of[r]) {
@@ -133,17 +130,7 @@ Evaluation evaluate_map(const VertexMap& map, const GroundTruth& gt, const Solve
         }
       }
     }
-    } catch (...) {  // rethrown after the join: an exception escaping a thread would terminate
-      std::lock_guard<std::mutex> lock(err_mutex);
-      err = std::current_exception();
-    }
-  };
-  threads = std::max(1, std::min<int>(threads, static_cast<int>(std::max<size_t>(1, sources.size()))));
-  std::vector<std::thread> pool;
-  for (int t = 0; t < threads; ++t)
-    pool.emplace_back(work, sources.size() * t / threads, sources.size() * (t + 1) / threads);
-  for (auto& th : pool) th.join();
-  if (err) std::rethrow_exception(err);
+  });
 
   // Report the direct scores, or the mirrored ones when they fit better (the flip is accepted).
   Evaluation direct_ev, mirrored_ev;
