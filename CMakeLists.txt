@@ -13,7 +13,8 @@ option(SPECTRAL_CORR_BUILD_BENCH "Build the benchmarks" ${_sc_top})
 option(SPECTRAL_CORR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SPECTRAL_CORR_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
 
-if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+# Release by default, only when top-level: a parent project's (possibly empty) build type is its own.
+if(_sc_top AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
@@ -29,13 +30,24 @@ find_package(Threads REQUIRED)
 include(GNUInstallDirs)
 
 # ---- header part: Eigen-only stages ----------------------------------------------------------
+# spectral_corr::headers (the same name in the build tree and, through EXPORT_NAME, in the
+# installed package) carries the usage requirements of the header-only stages: the include path,
+# C++17, Eigen, Spectra and threads. It is enough on its own for the headers that declare nothing
+# compiled: types.h exceptions.h core/*.h mds.h eigensolver.h orientation.h sampling.h
+# refinement.h dense_map.h evaluation.h map_io.h procedural_meshes.h. Every other header uses a
+# class or function implemented in src/, so it needs spectral_corr::spectral_corr (which links
+# this target publicly): knn.h (KnnIndex, FLANN) and so alignment.h candidates.h affinity.h
+# assignment.h consistent_candidates.h visualization.h; geodesics.h (CGAL); mesh_io.h
+# mesh_checks.h; pipeline.h and the umbrella spectral_corr.h. (Both kinds share one include/ tree, so
+# this list is the contract; moving KnnIndex behind the INTERFACE target would drag FLANN into it.)
 add_library(spectral_corr_headers INTERFACE)
 add_library(spectral_corr::headers ALIAS spectral_corr_headers)
+set_target_properties(spectral_corr_headers PROPERTIES EXPORT_NAME headers)
 target_include_directories(spectral_corr_headers INTERFACE
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(spectral_corr_headers INTERFACE cxx_std_17)
-target_link_libraries(spectral_corr_headers INTERFACE Eigen3::Eigen Spectra::Spectra)
+target_link_libraries(spectral_corr_headers INTERFACE Eigen3::Eigen Spectra::Spectra Threads::Threads)
 
 # ---- compiled part: the stages behind OpenMesh, CGAL and FLANN -------------------------------
 # CGAL is instantiated in geodesics_cgal.cpp only: it dominates compile time.

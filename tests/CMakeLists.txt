@@ -28,10 +28,19 @@ sc_add_test(assignment_test)
 sc_add_test(sampling_test)
 sc_add_test(dense_map_test)
 sc_add_test(orientation_test)
-sc_add_test(cli_bad_input_test)
-add_dependencies(cli_bad_input_test spectral_corr_cli)
-sc_add_test(determinism_test)
-add_dependencies(determinism_test spectral_corr_cli)
+# The CLI tests run the spectral_corr binary (SC_BIN_DIR), so they exist only when it is built
+# here; otherwise (SPECTRAL_CORR_BUILD_APPS=OFF) one placeholder test reports them as skipped.
+if(TARGET spectral_corr_cli)
+  sc_add_test(cli_bad_input_test)
+  add_dependencies(cli_bad_input_test spectral_corr_cli)
+  sc_add_test(determinism_test)
+  add_dependencies(determinism_test spectral_corr_cli)
+else()
+  add_test(NAME cli_tests_skipped
+           COMMAND ${CMAKE_COMMAND} -E echo
+                   "SKIPPED: cli_bad_input_test and determinism_test need the spectral_corr CLI (SPECTRAL_CORR_BUILD_APPS=OFF)")
+  set_tests_properties(cli_tests_skipped PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+endif()
 sc_add_test(mesh_io_test)
 sc_add_test(mesh_checks_test)
 sc_add_test(pipeline_test)
