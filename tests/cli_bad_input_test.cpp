@@ -7,6 +7,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "cli_run.h"
 #include "test_files.h"
 #include <zlib.h>
 
@@ -34,15 +35,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr bool kAsan = true;  // ASan reserves terabytes of shadow memory: no RLIMIT_AS under it
-#else
-constexpr bool kAsan = false;
-#endif
-
-const std::string kCli = std::string(SC_BIN_DIR) + "/spectral_corr";
-constexpr uid_t kNobody = 65534;
-
+using sc_test::kNobody;
+using sc_test::RunOptions;
+using sc_test::RunResult;
+using sc_test::run_cli;
 using sc_test::gzip;
 using sc_test::read_file;
 using sc_test::write_file;
@@ -67,67 +63,6 @@ std::vector<std::string> lines_of(const std::string& s) {
   std::string line;
   while (std::getline(in, line)) out.push_back(line);
   return out;
-}
-
-struct RunOptions {
-  uid_t as_user = 0;          ///< 0: as is; else setgid/setuid to this id in the child (needs root)
-  long vmem_kb = 0;           ///< RLIMIT_AS in KiB (ulimit -v); 0 = none; ignored under ASan
-  long cpu_seconds = 120;     ///< RLIMIT_CPU: a hang becomes SIGXCPU instead of a stuck ctest
-};
-
-struct RunResult {
-  bool exited = false;  ///< WIFEXITED
-  int code = -1;        ///< WEXITSTATUS when exited
-  int signal = 0;       ///< WTERMSIG when killed by a signal
-  std::string err;      ///< everything written to stderr
-  std::string describe() const {
-    std::ostringstream s;
-    if (exited)
-      s << "exit " << code;
-    else
-      s << "killed by signal " << signal << " (" << strsignal(signal) << ")";
-    s << ", stderr:\n" << err;
-    return s.str();
-  }
-};
-
-/// Run the CLI with \p args (argv[1..]), stdout to /dev/null, stderr captured through a file.
-RunResult run_cli(const std::vector<std::string>& args, const RunOptions& opt = {}) {
-  char err_templ[] = "/tmp/sc_cli_stderr_XXXXXX";
-  const int err_fd = ::mkstemp(err_templ);
-  REQUIRE(err_fd >= 0);
-  std::vector<std::string> argv_s = {kCli};
-  argv_s.insert(argv_s.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& a : argv_s) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = ::fork();
-  REQUIRE(pid >= 0);
-  if (pid == 0) {
-    ::dup2(err_fd, 2);
-    const int null_fd = ::open("/dev/null", O_WRONLY);
-    if (null_fd >= 0) ::dup2(null_fd, 1);
-    if (opt.vmem_kb > 0 && !kAsan) {
-      const rlimit lim{static_cast<rlim_t>(opt.vmem_kb) * 1024, static_cast<rlim_t>(opt.vmem_kb) * 1024};
-      ::setrlimit(RLIMIT_AS, &lim);
-    }
-    const rlimit cpu{static_cast<rlim_t>(opt.cpu_seconds), static_cast<rlim_t>(opt.cpu_seconds)};
-    ::setrlimit(RLIMIT_CPU, &cpu);
-    if (opt.as_user != 0 && (::setgid(opt.as_user) != 0 || ::setuid(opt.as_user) != 0)) ::_exit(126);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  ::close(err_fd);
-  RunResult r;
-  r.exited = WIFEXITED(status);
-  if (r.exited) r.code = WEXITSTATUS(status);
-  if (WIFSIGNALED(status)) r.signal = WTERMSIG(status);
-  r.err = read_file(err_templ);
-  ::unlink(err_templ);
-  return r;
 }
 
 // ---- mesh text ---------------------------------------------------------------------------------
@@ -381,110 +316,150 @@ std::vector<std::string> dir_entries(const TempDir& dir) {
   return out;
 }
 
+/// One bad-input case, as SRC or as DST: the exit status, one clear line naming the file, no MAP
+/// and no temporary file afterwards, and (second run) an existing MAP left byte for byte.
+void check_bad_input(const TempDir& dir, const std::string& good, const BadCase& bc, bool as_src,
+                     const RunOptions& base_opt) {
+  const std::string bad = stage(dir, bc);
+  RunOptions opt = base_opt;
+  opt.vmem_kb = 2000000;  // ulimit -v 2000000: a reader that allocates by header counts fails
+  const std::string map = dir / "out.map";
+  const std::vector<std::string> before = dir_entries(dir);
+  const std::vector<std::string> args = {as_src ? bad : good, as_src ? good : bad, "-o", map, "-q", "-t", "2"};
+
+  // 1. no MAP before: none after
+  const RunResult r = run_cli(args, opt);
+  log_outcome(bc.name + (as_src ? " (SRC)" : " (DST)"), r, dir.path.string());
+  INFO(r.describe());
+  REQUIRE(r.exited);  // not a signal (abort, segfault, SIGXCPU on a hang)
+  REQUIRE(r.code == bc.exit_code);
+  require_one_clear_line(r, bad, bc.keywords);
+  REQUIRE_FALSE(exists(map));
+  REQUIRE(dir_entries(dir) == before);  // no temporary file left behind either
+
+  // 2. an existing MAP is left byte for byte
+  const std::string previous = "# a map from an earlier run\n0\n1\n2\n";
+  write_file(map, previous);
+  ::chmod(map.c_str(), 0666);
+  const RunResult r2 = run_cli(args, opt);
+  INFO(r2.describe());
+  REQUIRE(r2.exited);
+  REQUIRE(r2.code == bc.exit_code);
+  REQUIRE(read_file(map) == previous);
+  ::unlink(map.c_str());
+}
+
+/// A good icosphere(2) OFF in \p dir, readable by every user.
+std::string good_off(const TempDir& dir) {
+  const std::string good = dir / "good.off";
+  sc::write_mesh(good, sc::procedural::icosphere(2));
+  ::chmod(good.c_str(), 0644);
+  return good;
+}
+
 }  // namespace
 
 TEST_CASE("the CLI binary exists", "[cli]") {
-  INFO(kCli);
-  REQUIRE(::access(kCli.c_str(), X_OK) == 0);
+  SC_REQUIRE_CLI();
+  REQUIRE(::access(sc_test::cli_path().c_str(), X_OK) == 0);
 }
 
 TEST_CASE("bad input: exit 3, one clear line naming the file, no MAP written, an existing MAP untouched",
           "[cli][bad_input]") {
+  SC_REQUIRE_CLI();
   TempDir dir;
-  const std::string good = dir / "good.off";
-  const sc::Mesh good_mesh = sc::procedural::icosphere(2);
-  sc::write_mesh(good, good_mesh);
-  ::chmod(good.c_str(), 0644);
-  const bool root = ::geteuid() == 0;
-
+  const std::string good = good_off(dir);
   for (const BadCase& bc : bad_cases()) {
+    if (bc.kind == BadCase::Unreadable) continue;  // its own test case below (another user when root)
     for (const bool as_src : {true, false}) {
-      DYNAMIC_SECTION(bc.name << (as_src ? " as SRC" : " as DST")) {
-        const std::string bad = stage(dir, bc);
-        RunOptions opt;
-        opt.vmem_kb = 2000000;  // ulimit -v 2000000: a reader that allocates by header counts fails
-        if (bc.kind == BadCase::Unreadable && root) opt.as_user = kNobody;  // root reads mode-000 files
-        const std::string map = dir / "out.map";
-        const std::vector<std::string> before = dir_entries(dir);
-        const std::vector<std::string> args = {as_src ? bad : good, as_src ? good : bad, "-o", map, "-q", "-t", "2"};
-
-        // 1. no MAP before: none after
-        const RunResult r = run_cli(args, opt);
-        log_outcome(bc.name + (as_src ? " (SRC)" : " (DST)"), r, dir.path.string());
-        INFO(r.describe());
-        REQUIRE(r.exited);  // not a signal (abort, segfault, SIGXCPU on a hang)
-        REQUIRE(r.code == bc.exit_code);
-        require_one_clear_line(r, bad, bc.keywords);
-        REQUIRE_FALSE(exists(map));
-        REQUIRE(dir_entries(dir) == before);  // no temporary file left behind either
-
-        // 2. an existing MAP is left byte for byte
-        const std::string previous = "# a map from an earlier run\n0\n1\n2\n";
-        write_file(map, previous);
-        ::chmod(map.c_str(), 0666);
-        const RunResult r2 = run_cli(args, opt);
-        INFO(r2.describe());
-        REQUIRE(r2.exited);
-        REQUIRE(r2.code == bc.exit_code);
-        REQUIRE(read_file(map) == previous);
-        ::unlink(map.c_str());
-      }
+      DYNAMIC_SECTION(bc.name << (as_src ? " as SRC" : " as DST")) { check_bad_input(dir, good, bc, as_src, {}); }
     }
   }
 }
+
+TEST_CASE("bad input: an unreadable file (mode 000, as uid nobody when the test runs as root)",
+          "[cli][bad_input]") {
+  SC_REQUIRE_CLI();
+  TempDir dir;
+  RunOptions opt;
+  if (::geteuid() == 0) {  // root reads mode-000 files: run a copy of the CLI as nobody
+    const std::string problem = sc_test::cannot_run_unprivileged(dir.path);
+    if (!problem.empty()) SC_SKIP("cannot run the CLI unprivileged: " << problem);
+    opt.as_user = kNobody;
+  }
+  const std::string good = good_off(dir);
+  for (const BadCase& bc : bad_cases()) {
+    if (bc.kind != BadCase::Unreadable) continue;
+    for (const bool as_src : {true, false}) {
+      DYNAMIC_SECTION(bc.name << (as_src ? " as SRC" : " as DST")) { check_bad_input(dir, good, bc, as_src, opt); }
+    }
+  }
+}
+
+namespace {
+
+struct OutCase {
+  std::string name, output, keyword;
+  std::string named;       ///< the path the message must name ("" = output)
+  std::vector<std::string> extra_args;
+};
+
+/// Exit 5 naming the path, before any mesh is read; no MAP afterwards.
+void check_unwritable(const TempDir& dir, const std::string& good, const OutCase& oc, const RunOptions& opt) {
+  std::vector<std::string> args = {good, good, "-o", oc.output.empty() ? dir / "out.map" : oc.output};
+  args.insert(args.end(), oc.extra_args.begin(), oc.extra_args.end());
+  const std::string named = oc.named.empty() ? oc.output : oc.named;
+  const RunResult r = run_cli(args, opt);  // not quiet: the progress lines show how far it got
+  log_outcome("output: " + oc.name, r, dir.path.string());
+  INFO(r.describe());
+  REQUIRE(r.exited);
+  REQUIRE(r.code == 5);
+  REQUIRE(r.err.find(named) != std::string::npos);
+  REQUIRE(lower(r.err).find(oc.keyword) != std::string::npos);
+  // fails before the expensive work: nothing was read, no solver built, no sampling started
+  REQUIRE(r.err.find("reading ") == std::string::npos);
+  REQUIRE(r.err.find("sampling") == std::string::npos);
+  REQUIRE_FALSE(exists(dir / "out.map"));
+}
+
+}  // namespace
 
 TEST_CASE("unwritable output fails fast (exit 5, before any mesh is read) and leaves nothing",
           "[cli][bad_output]") {
+  SC_REQUIRE_CLI();
   TempDir dir;
-  const std::string good = dir / "good.off";
-  sc::write_mesh(good, sc::procedural::icosphere(2));
-  ::chmod(good.c_str(), 0644);
-  fs::create_directories(dir / "readonly");
-  ::chmod((dir / "readonly").c_str(), 0555);
+  const std::string good = good_off(dir);
   fs::create_directories(dir / "existing_dir.map");
-  const bool root = ::geteuid() == 0;
-
-  struct OutCase {
-    std::string name, output, keyword;
-    bool needs_unprivileged;
-  };
   const std::vector<OutCase> cases = {
-      {"missing directory", dir / "no/such/dir/out.map", "does not exist", false},
-      {"parent is a file", good + "/out.map", "does not exist", false},
-      {"output is a directory", dir / "existing_dir.map", "directory", false},
-      {"read-only directory", dir / "readonly/out.map", "not writable", true},
-      {"--base-map in a missing directory", "", "does not exist", false},
-      {"--viz prefix in a missing directory", "", "does not exist", false},
+      {"missing directory", dir / "no/such/dir/out.map", "does not exist", "", {}},
+      {"parent is a file", good + "/out.map", "does not exist", "", {}},
+      {"output is a directory", dir / "existing_dir.map", "directory", "", {}},
+      {"--base-map in a missing directory", "", "does not exist", dir / "nope/out.base", {"--base-map", dir / "nope/out.base"}},
+      {"--viz prefix in a missing directory", "", "does not exist", dir / "nope/viz", {"--viz", dir / "nope/viz"}},
   };
   for (const auto& oc : cases) {
-    DYNAMIC_SECTION(oc.name) {
-      RunOptions opt;
-      if (oc.needs_unprivileged && root) opt.as_user = kNobody;  // root may write anywhere
-      std::vector<std::string> args = {good, good, "-o", oc.output.empty() ? dir / "out.map" : oc.output};
-      std::string named = oc.output;
-      if (oc.name.rfind("--base-map", 0) == 0) {
-        named = dir / "nope/out.base";
-        args.insert(args.end(), {"--base-map", named});
-      } else if (oc.name.rfind("--viz", 0) == 0) {
-        named = dir / "nope/viz";
-        args.insert(args.end(), {"--viz", named});
-      }
-      const RunResult r = run_cli(args, opt);  // not quiet: the progress lines show how far it got
-      log_outcome("output: " + oc.name, r, dir.path.string());
-      INFO(r.describe());
-      REQUIRE(r.exited);
-      REQUIRE(r.code == 5);
-      REQUIRE(r.err.find(named) != std::string::npos);
-      REQUIRE(lower(r.err).find(oc.keyword) != std::string::npos);
-      // fails before the expensive work: nothing was read, no solver built, no sampling started
-      REQUIRE(r.err.find("reading ") == std::string::npos);
-      REQUIRE(r.err.find("sampling") == std::string::npos);
-      REQUIRE_FALSE(exists(dir / "out.map"));
-    }
+    DYNAMIC_SECTION(oc.name) { check_unwritable(dir, good, oc, {}); }
   }
 }
 
+TEST_CASE("unwritable output: a read-only directory (mode 555, as uid nobody when the test runs as root)",
+          "[cli][bad_output]") {
+  SC_REQUIRE_CLI();
+  TempDir dir;
+  RunOptions opt;
+  if (::geteuid() == 0) {  // root may write anywhere: run a copy of the CLI as nobody
+    const std::string problem = sc_test::cannot_run_unprivileged(dir.path);
+    if (!problem.empty()) SC_SKIP("cannot run the CLI unprivileged: " << problem);
+    opt.as_user = kNobody;
+  }
+  const std::string good = good_off(dir);
+  fs::create_directories(dir / "readonly");
+  ::chmod((dir / "readonly").c_str(), 0555);
+  check_unwritable(dir, good, {"read-only directory", dir / "readonly/out.map", "not writable", "", {}}, opt);
+}
+
 TEST_CASE("usage errors exit 2", "[cli][usage]") {
+  SC_REQUIRE_CLI();
   TempDir dir;
   const std::string good = dir / "good.off";
   sc::write_mesh(good, sc::procedural::icosphere(1));
@@ -502,8 +477,6 @@ TEST_CASE("usage errors exit 2", "[cli][usage]") {
     REQUIRE_FALSE(exists(dir / "m.map"));
   }
 }
-
-// ---- unusual but valid meshes: a full-length map (or a documented refusal) -------------------------
 
 namespace {
 
@@ -576,6 +549,7 @@ sc::Mesh open_tube() {
 }  // namespace
 
 TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
+  SC_REQUIRE_CLI();
   TempDir dir;
   struct ValidCase {
     std::string name;
@@ -657,6 +631,7 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
 }
 
 TEST_CASE("badly scaled meshes: a correct map or exit 4, never NaN or a crash", "[cli][numerics]") {
+  SC_REQUIRE_CLI();
   TempDir dir;
   const sc::Mesh base = sc::procedural::articulated_tube(16, 10, 0.3, -0.4);
   for (const double scale : {1e-8, 1e8, 1e-30, 1e30}) {

@@ -5,16 +5,14 @@
 
 #include <catch2/catch.hpp>
 
+#include "cli_run.h"
 #include "test_files.h"
 
-#include <cerrno>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <vector>
 
 namespace sc = spectral_corr;
@@ -27,32 +25,17 @@ struct TempDir : sc_test::TempDir {
   TempDir() : sc_test::TempDir("sc_determinism") {}
 };
 
-/// Run the CLI quietly; returns the raw wait status.
-int run_cli(std::vector<std::string> args) {
-  args.insert(args.begin(), std::string(SC_BIN_DIR) + "/spectral_corr");
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = ::fork();
-  REQUIRE(pid >= 0);
-  if (pid == 0) {
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-  }
-  return status;
-}
-
-void require_success(int status) {
-  REQUIRE(WIFEXITED(status));
-  REQUIRE(WEXITSTATUS(status) == 0);
+/// Run the CLI (quiet runs: -q is in the arguments) and require exit 0, showing stderr otherwise.
+void require_success(const std::vector<std::string>& args) {
+  const sc_test::RunResult r = sc_test::run_cli(args);
+  INFO(r.describe());
+  REQUIRE(r.ok());
 }
 
 }  // namespace
 
 TEST_CASE("same inputs and seed give a byte-identical map across runs and thread counts", "[cli][determinism]") {
+  SC_REQUIRE_CLI();
   TempDir dir;
   const std::string src = dir / "tube_a.off", dst = dir / "tube_b.off";
   sc::write_mesh(src, sc::procedural::articulated_tube(30, 20, 0.3, -0.4));
@@ -63,7 +46,7 @@ TEST_CASE("same inputs and seed give a byte-identical map across runs and thread
     std::vector<std::string> args = common;
     args.insert(args.end(), {"-o", dir / (name + ".map"), "--base-map", dir / (name + ".base")});
     args.insert(args.end(), extra.begin(), extra.end());
-    require_success(run_cli(args));
+    require_success(args);
     return std::make_pair(read_file(dir / (name + ".map")), read_file(dir / (name + ".base")));
   };
   const auto t1a = run("t1a", {"-s", "7", "-t", "1"});
@@ -85,6 +68,7 @@ TEST_CASE("same inputs and seed give a byte-identical map across runs and thread
 }
 
 TEST_CASE("determinism also holds for the exact geodesics and the paper mode", "[cli][determinism]") {
+  SC_REQUIRE_CLI();
   TempDir dir;
   const std::string src = dir / "tube_a.off", dst = dir / "tube_b.off";
   sc::write_mesh(src, sc::procedural::articulated_tube(16, 10, 0.3, -0.4));
@@ -96,7 +80,7 @@ TEST_CASE("determinism also holds for the exact geodesics and the paper mode", "
     for (int t = 0; t < 2; ++t) {
       std::vector<std::string> args = {src, dst, "-q", "-n", "50", "-o", dir / "m.map", "-t", std::to_string(t + 1)};
       args.insert(args.end(), variant.begin(), variant.end());
-      require_success(run_cli(args));
+      require_success(args);
       maps[t] = read_file(dir / "m.map");
     }
     INFO(variant[0]);
