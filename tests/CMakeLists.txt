@@ -12,7 +12,9 @@ function(sc_add_test name)
                                              SC_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
                                              SC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_compile_options(${name} PRIVATE -Wall -Wextra)
-  catch_discover_tests(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+  # --warn NoTests: a test whose name ctest mangled (a ';' splits it) matches nothing and must
+  # fail instead of passing with "No tests ran"
+  catch_discover_tests(${name} EXTRA_ARGS --warn NoTests PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endfunction()
 
 # one test file per header

@@ -31,7 +31,7 @@ TEST_CASE("alignment finds the rigid motion of a point cloud among the sign flip
   CHECK_FALSE(a.hypotheses[0].mirror);
 }
 
-TEST_CASE("alignment of a mirrored cloud picks a reflection; scale normalization", "[alignment]") {
+TEST_CASE("alignment of a mirrored cloud picks a reflection, scale normalization", "[alignment]") {
   const Eigen::MatrixXd X = cloud();
   Eigen::MatrixXd Y = X * 4.0;
   Y.col(1) = -Y.col(1);  // mirror image, 4 times larger

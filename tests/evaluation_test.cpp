@@ -51,7 +51,7 @@ TEST_CASE("a mirrored map on a symmetric mesh is recognized as a flip", "[evalua
   CHECK(ev.mean_direct > 0.3);
 }
 
-TEST_CASE("unmatched vertices count as the largest error; bad ground truth is rejected", "[evaluation]") {
+TEST_CASE("unmatched vertices count as the largest error, bad ground truth is rejected", "[evaluation]") {
   const Mesh g = procedural::grid(5, 5);
   const sc_test::EuclideanSolver solver(g.V);
   VertexMap m(25);
