@@ -5,6 +5,8 @@
 #include <catch2/catch.hpp>
 
 #include "test_helpers.h"
+#include <algorithm>
+#include <cmath>
 #include <numeric>
 
 using namespace spectral_corr;
@@ -30,25 +32,49 @@ TEST_CASE("orientation agreement: +1 for a rigid motion, -1 for a mirror map", "
 }
 
 TEST_CASE("orientation agreement tells the direct from the flipped map on a symmetric mesh", "[orientation]") {
-  // A mesh symmetric under x -> -x; the flipped self-map sends each vertex to its mirror vertex.
+  // The icosphere is symmetric under the half-turn about z, (x, y, z) -> (-x, -y, z), an
+  // orientation-preserving self-map, and under the mirror x -> -x. Two genuinely different
+  // correspondences, both read from the mesh (nearest vertex, that vertex's own normal):
+  //   direct:  each sample to the vertex at its half-turn image      -> +1
+  //   flipped: the direct map followed by the mirror, i.e. (x, -y, z) -> -1
   const Mesh m = procedural::icosphere(3);
   const Eigen::MatrixXd N = vertex_normals(m);
   std::vector<int> ids;
   for (int i = 0; i < m.V.rows(); i += 5) ids.push_back(i);
-  Eigen::MatrixXd P(ids.size(), 3), Pn(ids.size(), 3), Q(ids.size(), 3), Qn(ids.size(), 3);
-  for (size_t k = 0; k < ids.size(); ++k) {
-    P.row(k) = m.V.row(ids[k]);
-    Pn.row(k) = N.row(ids[k]);
-    // nearest vertex to the mirror point
-    const Eigen::RowVector3d mirror(-P(k, 0), P(k, 1), P(k, 2));
-    Eigen::Index j;
-    (m.V.rowwise() - mirror).rowwise().squaredNorm().minCoeff(&j);
-    Q.row(k) = m.V.row(j);
-    Qn.row(k) = N.row(j);
+  const Eigen::Index n = static_cast<Eigen::Index>(ids.size());
+  auto image_of = [&](const Eigen::Matrix3d& T, Eigen::MatrixXd& Q, Eigen::MatrixXd& Qn) {
+    Q.resize(n, 3);
+    Qn.resize(n, 3);
+    double worst = 0;  // how far the nearest vertex is from the exact image (the symmetry is exact)
+    for (Eigen::Index k = 0; k < n; ++k) {
+      const Eigen::RowVector3d target = m.V.row(ids[static_cast<size_t>(k)]) * T.transpose();
+      Eigen::Index j;
+      worst = std::max(worst, std::sqrt((m.V.rowwise() - target).rowwise().squaredNorm().minCoeff(&j)));
+      Q.row(k) = m.V.row(j);
+      Qn.row(k) = N.row(j);
+    }
+    return worst;
+  };
+  Eigen::MatrixXd P(n, 3), Pn(n, 3);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    P.row(k) = m.V.row(ids[static_cast<size_t>(k)]);
+    Pn.row(k) = N.row(ids[static_cast<size_t>(k)]);
   }
+  const Eigen::Matrix3d half_turn = Eigen::Vector3d(-1, -1, 1).asDiagonal();
+  const Eigen::Matrix3d mirror = Eigen::Vector3d(-1, 1, 1).asDiagonal();
+  Eigen::MatrixXd Q, Qn, R, Rn;
+  REQUIRE(image_of(half_turn, Q, Qn) < 1e-9);
+  REQUIRE(image_of(mirror * half_turn, R, Rn) < 1e-9);
+  // both maps really move the samples (mean displacement about a radius), and differ from each other
+  CHECK((Q - P).rowwise().norm().mean() > 0.5);
+  CHECK((R - P).rowwise().norm().mean() > 0.5);
+  CHECK((R - Q).rowwise().norm().mean() > 0.5);
   const Eigen::MatrixXd D = pairwise(P);
-  CHECK(orientation_agreement(P, Pn, P, Pn, D) == Approx(1.0));
-  CHECK(orientation_agreement(P, Pn, Q, Qn, D) < -0.9);
+  CHECK(orientation_agreement(P, Pn, Q, Qn, D) == Approx(1.0).margin(1e-6));
+  CHECK(orientation_agreement(P, Pn, R, Rn, D) == Approx(-1.0).margin(1e-6));
+  // per anchor too: every anchor votes +1 under the half-turn and -1 under the flipped map
+  CHECK(orientation_votes(P, Pn, Q, Qn, D).minCoeff() > 1 - 1e-6);
+  CHECK(orientation_votes(P, Pn, R, Rn, D).maxCoeff() < -1 + 1e-6);
 }
 
 TEST_CASE("pair orientation vote: a point placed consistently with its neighbours' map votes +1, mirrored -1",
