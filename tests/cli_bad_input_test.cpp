@@ -528,9 +528,28 @@ sc::Mesh with_unreferenced(const sc::Mesh& m, int extra) {
 }
 
 /// The tube without its two pole vertices and their fans: open at both ends (two boundary loops).
-// A lobed blob (no intrinsic symmetry, so the identity is the only right self-map) with a hole:
-// vertex 0 and its fan of faces removed.
+/// Its bumps break the symmetry, but the cross-section is a near-round ellipse: at coarse sampling
+/// it is close to rotationally symmetric about its axis (the open-tube case of bug 4). Vertex
+/// (ring r, segment k) has index r * 10 + k.
 sc::Mesh open_tube() {
+  const sc::Mesh t = small_tube();
+  const int nv = static_cast<int>(t.V.rows());
+  sc::Mesh m;
+  m.V = t.V.middleRows(1, nv - 2);
+  std::vector<Eigen::RowVector3i> keep;
+  for (Eigen::Index f = 0; f < t.F.rows(); ++f) {
+    const Eigen::RowVector3i row = t.F.row(f);
+    if ((row.array() == 0).any() || (row.array() == nv - 1).any()) continue;
+    keep.push_back(row.array() - 1);
+  }
+  m.F.resize(static_cast<Eigen::Index>(keep.size()), 3);
+  for (size_t i = 0; i < keep.size(); ++i) m.F.row(static_cast<Eigen::Index>(i)) = keep[i];
+  return m;
+}
+
+/// A lobed blob (no intrinsic symmetry, so the identity is the only right self-map) with a hole:
+/// vertex 0 and its fan of faces removed.
+sc::Mesh open_blob() {
   const sc::Mesh t = sc::procedural::lobed_blob(3);
   const int nv = static_cast<int>(t.V.rows());
   sc::Mesh m;
@@ -546,18 +565,75 @@ sc::Mesh open_tube() {
   return m;
 }
 
+/// The data lines of a map file, as integers.
+std::vector<long> map_entries(const std::string& path) {
+  std::vector<long> out;
+  for (const auto& line : lines_of(read_file(path)))
+    if (!line.empty() && line[0] != '#') out.push_back(std::stol(line));
+  return out;
+}
+
+/// Fixed points of a map (DST a rigidly moved copy with the same vertex order: the right answer
+/// is the identity), matched and unmatched vertices.
+struct IdentityCount {
+  Eigen::Index same = 0, matched = 0, unmatched = 0, total = 0;
+};
+IdentityCount identity_count(const std::string& path) {
+  IdentityCount c;
+  for (const long v : map_entries(path)) {
+    c.same += v == c.total++;
+    c.matched += v >= 0;
+    c.unmatched += v < 0;
+  }
+  return c;
+}
+
+struct ValidCase {
+  std::string name;
+  std::string src_text, dst_text;  ///< OFF text, or empty to use the meshes below
+  sc::Mesh src, dst;
+  std::vector<std::string> extra_args;
+  std::string expected_warning;  ///< must appear on stderr ("" = none required)
+};
+
+/// Run a valid case (DST a rigidly moved copy of SRC, same vertex order): exit 0, the warning,
+/// a full-length map, and at least 80% of the matched vertices mapped to themselves.
+void check_valid_case(const TempDir& dir, const ValidCase& vc) {
+  const std::string src = dir / (vc.name + "_src.off"), dst = dir / (vc.name + "_dst.off"), map = dir / (vc.name + ".map");
+  if (!vc.src_text.empty())
+    write_file(src, vc.src_text);
+  else
+    sc::write_mesh(src, vc.src);
+  if (!vc.dst_text.empty())
+    write_file(dst, vc.dst_text);
+  else
+    sc::write_mesh(dst, vc.dst);
+  const sc::Mesh src_mesh = sc::read_mesh(src), dst_mesh = sc::read_mesh(dst);
+  std::vector<std::string> args = {src, dst, "-o", map, "-t", "2"};
+  args.insert(args.end(), vc.extra_args.begin(), vc.extra_args.end());
+  const RunResult r = run_cli(args);
+  std::ostringstream note;
+  if (exists(map)) {
+    const IdentityCount c = identity_count(map);
+    note << " [identity " << c.same << "/" << c.total << ", unmatched " << c.unmatched << "]";
+  }
+  log_outcome("valid: " + vc.name, r, dir.path.string(), note.str());
+  INFO(r.describe());
+  REQUIRE(r.exited);
+  REQUIRE(r.code == 0);
+  if (!vc.expected_warning.empty()) REQUIRE(r.err.find(vc.expected_warning) != std::string::npos);
+  require_full_map(map, src_mesh.num_vertices(), dst_mesh.num_vertices());
+  // the shapes have no exact symmetry: most vertices that are matched at all map to themselves
+  const IdentityCount c = identity_count(map);
+  INFO("identity " << c.same << " of " << c.matched << " matched vertices");
+  CHECK(c.same >= 0.8 * c.matched);
+}
+
 }  // namespace
 
 TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
   SC_REQUIRE_CLI();
   TempDir dir;
-  struct ValidCase {
-    std::string name;
-    std::string src_text, dst_text;  ///< OFF text, or empty to use the meshes below
-    sc::Mesh src, dst;
-    std::vector<std::string> extra_args;
-    std::string expected_warning;  ///< must appear on stderr ("" = none required)
-  };
   std::vector<ValidCase> cases;
   {
     const std::string text = polygon_tube_off(16, 10);
@@ -575,59 +651,52 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
   {
     const sc::Mesh g = sc::procedural::grid(14, 11, 1.3, 1.0);
     cases.push_back({"open_grid_boundary", "", "", g, moved(g), {"-n", "40"}, ""});
+    const sc::Mesh b = open_blob();
+    cases.push_back({"open_blob_boundary", "", "", b, moved(b), {"-n", "100"}, ""});
+    // the bug-4 tube with exact geodesics (the default heat method: the known failure below)
     const sc::Mesh t = open_tube();
-    cases.push_back({"open_blob_boundary", "", "", t, moved(t), {"-n", "100"}, ""});
+    cases.push_back({"open_tube_boundary_exact_geodesics", "", "", t, moved(t), {"-n", "40", "-g", "exact"}, ""});
   }
   {
     const sc::Mesh t = sc::procedural::articulated_tube(6, 6, 0.3, -0.4);  // 38 vertices < the default samples
     cases.push_back({"fewer_vertices_than_samples", "", "", t, moved(t), {},
                      "requested " + std::to_string(sc::PipelineOptions{}.num_samples) + " samples"});
   }
-  for (auto& vc : cases) {
-    DYNAMIC_SECTION(vc.name) {
-      const std::string src = dir / (vc.name + "_src.off"), dst = dir / (vc.name + "_dst.off"), map = dir / (vc.name + ".map");
-      if (!vc.src_text.empty())
-        write_file(src, vc.src_text);
-      else
-        sc::write_mesh(src, vc.src);
-      if (!vc.dst_text.empty())
-        write_file(dst, vc.dst_text);
-      else
-        sc::write_mesh(dst, vc.dst);
-      const sc::Mesh src_mesh = sc::read_mesh(src), dst_mesh = sc::read_mesh(dst);
-      std::vector<std::string> args = {src, dst, "-o", map, "-t", "2"};
-      args.insert(args.end(), vc.extra_args.begin(), vc.extra_args.end());
-      const RunResult r = run_cli(args);
-      std::ostringstream note;
-      if (exists(map)) {  // DST is a rigidly moved copy (same vertex order): count fixed points
-        Eigen::Index same = 0, unmatched = 0, i = 0;
-        for (const auto& line : lines_of(read_file(map)))
-          if (!line.empty() && line[0] != '#') {
-            const long v = std::stol(line);
-            same += v == i++;
-            unmatched += v < 0;
-          }
-        note << " [identity " << same << "/" << i << ", unmatched " << unmatched << "]";
-      }
-      log_outcome("valid: " + vc.name, r, dir.path.string(), note.str());
-      INFO(r.describe());
-      REQUIRE(r.exited);
-      REQUIRE(r.code == 0);
-      if (!vc.expected_warning.empty()) REQUIRE(r.err.find(vc.expected_warning) != std::string::npos);
-      require_full_map(map, src_mesh.num_vertices(), dst_mesh.num_vertices());
-      // DST is a rigidly moved copy with the same vertex order and the shapes have no symmetry:
-      // most vertices that are matched at all must map to themselves.
-      Eigen::Index same = 0, matched = 0, i = 0;
-      for (const auto& line : lines_of(read_file(map)))
-        if (!line.empty() && line[0] != '#') {
-          const long v = std::stol(line);
-          same += v == i++;
-          matched += v >= 0;
-        }
-      INFO("identity " << same << " of " << matched << " matched vertices");
-      CHECK(same >= 0.8 * matched);
-    }
+  for (const auto& vc : cases) {
+    DYNAMIC_SECTION(vc.name) { check_valid_case(dir, vc); }
   }
+}
+
+// Known failure: bug 4 in docs/robustness.md ("Rigid copy of an open tube mapped with a twist").
+// With the default heat geodesics (intrinsic Delaunay) the open tube is matched to its rigidly
+// moved copy with parts of it rotated by one segment about the tube axis (51 of 160 vertices on
+// themselves at b9c6554); exact geodesics give 160/160 (the case above). [!shouldfail] keeps ctest
+// green while the bug is open and turns red once it is fixed: then drop the tag, and move this
+// case back into the list above.
+TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (default geodesics)",
+          "[cli][valid][bug4][!shouldfail]") {
+  if (!sc_test::cli_built()) {
+    // SC_REQUIRE_CLI() would pass, which [!shouldfail] reports as a failure
+    WARN("SKIPPED: the CLI " << sc_test::cli_path() << " was not built (SPECTRAL_CORR_BUILD_APPS=OFF?)");
+    FAIL("not run");
+  }
+  TempDir dir;
+  const sc::Mesh t = open_tube();
+  check_valid_case(dir, {"open_tube_boundary", "", "", t, moved(t), {"-n", "40"}, ""});
+  // what the map does instead: the mean segment offset k' - k of each ring (0 = right)
+  const std::vector<long> map = map_entries(dir / "open_tube_boundary.map");
+  std::ostringstream slip;
+  for (int ring = 0; ring < 16 && map.size() == 160; ++ring) {
+    int sum = 0, other_ring = 0;
+    for (int k = 0; k < 10; ++k) {
+      const long v = map[static_cast<size_t>(ring * 10 + k)];
+      sum += static_cast<int>((v % 10 - k + 15) % 10) - 5;
+      other_ring += v / 10 != ring;
+    }
+    slip << " " << std::showpos << static_cast<double>(sum) / 10 << std::noshowpos << (other_ring ? "*" : "");
+  }
+  WARN("bug 4, mean segment offset per ring (one segment = 36 degrees about the axis; * = some vertices on another ring):"
+       << slip.str());
 }
 
 TEST_CASE("badly scaled meshes: a correct map or exit 4, never NaN or a crash", "[cli][numerics]") {
