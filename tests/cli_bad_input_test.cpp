@@ -699,11 +699,13 @@ TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (def
        << slip.str());
 }
 
-TEST_CASE("badly scaled meshes: a correct map or exit 4, never NaN or a crash", "[cli][numerics]") {
+TEST_CASE("badly scaled meshes: the identity map on a rigid copy from 1e-30 to 1e30, beyond the float range "
+          "exit 3",
+          "[cli][numerics]") {
   SC_REQUIRE_CLI();
   TempDir dir;
   const sc::Mesh base = sc::procedural::articulated_tube(16, 10, 0.3, -0.4);
-  for (const double scale : {1e-8, 1e8, 1e-30, 1e30}) {
+  for (const double scale : {1e-8, 1e8, 1e-30, 1e30, 1e40}) {
     DYNAMIC_SECTION("scale " << scale) {
       sc::Mesh a = base, b = moved(base);
       a.V *= scale;
@@ -715,26 +717,23 @@ TEST_CASE("badly scaled meshes: a correct map or exit 4, never NaN or a crash", 
       std::ostringstream name, note;
       name << "scaled by " << scale;
       if (exists(map)) {
-        Eigen::Index same = 0, i = 0;
-        for (const auto& line : lines_of(read_file(map)))
-          if (!line.empty() && line[0] != '#') same += std::stol(line) == i++;
-        note << " [identity " << same << "/" << i << "]";
+        const IdentityCount c = identity_count(map);
+        note << " [identity " << c.same << "/" << c.total << "]";
       }
       log_outcome(name.str(), r, dir.path.string(), note.str());
       INFO(r.describe());
       REQUIRE(r.exited);
-      if (r.code == 0) {
+      if (scale < 1e38) {
+        // geodesics are normalized per component (geodesics.h): the scale changes nothing
+        REQUIRE(r.code == 0);
         require_full_map(map, a.num_vertices(), b.num_vertices());
-        // a rigidly moved copy: most vertices map to themselves (same indices)
-        Eigen::Index same = 0, i = 0;
-        for (const auto& line : lines_of(read_file(map)))
-          if (!line.empty() && line[0] != '#') same += std::stol(line) == i++;
-        INFO("identity matches " << same << " of " << a.num_vertices());
-        CHECK(same > a.num_vertices() / 2);
+        const IdentityCount c = identity_count(map);
+        CHECK(c.same == a.num_vertices());  // every vertex on itself, as at scale 1
       } else {
-        // a clear refusal: the tool says why
-        REQUIRE((r.code == 3 || r.code == 4));
-        REQUIRE(lines_of(r.err).size() == 1);
+        // coordinates beyond the float range are refused by the reader (mesh_io.h): one line
+        // naming the file, no map
+        REQUIRE(r.code == 3);
+        require_one_clear_line(r, src, {"outside the float range"});
         REQUIRE_FALSE(exists(map));
       }
       ::unlink(map.c_str());
