@@ -44,6 +44,7 @@ sc_add_test(pipeline_test)
 sc_add_test(evaluation_test)
 sc_add_test(refinement_test)
 sc_add_test(map_io_test)
+sc_add_test(visualization_test)
 
 # find_package(spectral_corr) from an outside project against the installed tree
 add_test(NAME consumer_find_package
