@@ -434,7 +434,8 @@ TEST_CASE("unwritable output fails fast (exit 5, before any mesh is read) and le
       {"missing directory", dir / "no/such/dir/out.map", "does not exist", "", {}},
       {"parent is a file", good + "/out.map", "does not exist", "", {}},
       {"output is a directory", dir / "existing_dir.map", "directory", "", {}},
-      {"--base-map in a missing directory", "", "does not exist", dir / "nope/out.base", {"--base-map", dir / "nope/out.base"}},
+      {"--base-map in a missing directory", "", "does not exist", dir / "nope/out.base",
+       {"--base-map", dir / "nope/out.base"}},
       {"--viz prefix in a missing directory", "", "does not exist", dir / "nope/viz", {"--viz", dir / "nope/viz"}},
   };
   for (const auto& oc : cases) {
@@ -599,7 +600,8 @@ struct ValidCase {
 /// Run a valid case (DST a rigidly moved copy of SRC, same vertex order): exit 0, the warning,
 /// a full-length map, and at least 80% of the matched vertices mapped to themselves.
 void check_valid_case(const TempDir& dir, const ValidCase& vc) {
-  const std::string src = dir / (vc.name + "_src.off"), dst = dir / (vc.name + "_dst.off"), map = dir / (vc.name + ".map");
+  const std::string src = dir / (vc.name + "_src.off"), dst = dir / (vc.name + "_dst.off");
+  const std::string map = dir / (vc.name + ".map");
   if (!vc.src_text.empty())
     write_file(src, vc.src_text);
   else
@@ -695,7 +697,8 @@ TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (def
     }
     slip << " " << std::showpos << static_cast<double>(sum) / 10 << std::noshowpos << (other_ring ? "*" : "");
   }
-  WARN("bug 4, mean segment offset per ring (one segment = 36 degrees about the axis; * = some vertices on another ring):"
+  WARN("bug 4, mean segment offset per ring (one segment = 36 degrees about the axis; * = some vertices on "
+       "another ring):"
        << slip.str());
 }
 

@@ -45,7 +45,7 @@ inline std::string cli_path() { return std::string(SC_BIN_DIR) + "/spectral_corr
 inline bool cli_built() { return ::access(cli_path().c_str(), X_OK) == 0; }
 
 struct RunOptions {
-  uid_t as_user = 0;       ///< 0: as is; else setgid/setuid to this id in the child (needs root; runs unprivileged_cli())
+  uid_t as_user = 0;       ///< 0: as is; else switch to this id in the child (needs root; runs unprivileged_cli())
   long vmem_kb = 0;        ///< RLIMIT_AS in KiB (ulimit -v); 0 = none; ignored under ASan
   long cpu_seconds = 300;  ///< RLIMIT_CPU: a hang becomes SIGXCPU instead of a stuck ctest
 };

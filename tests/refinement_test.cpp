@@ -52,7 +52,8 @@ struct Fixture {
 
 Eigen::MatrixXd rows_of(const EuclideanSolver& solver, const std::vector<int>& sources) {
   Eigen::MatrixXd rows(static_cast<Eigen::Index>(sources.size()), solver.num_vertices());
-  for (size_t k = 0; k < sources.size(); ++k) rows.row(static_cast<Eigen::Index>(k)) = solver.distances_from(sources[k]).transpose();
+  for (size_t k = 0; k < sources.size(); ++k)
+    rows.row(static_cast<Eigen::Index>(k)) = solver.distances_from(sources[k]).transpose();
   return rows;
 }
 
@@ -87,7 +88,10 @@ TEST_CASE("refinement: anchors displaced by one or two vertices move back to the
   // 8 of the 49 anchors off by up to two grid steps (0.1 to 0.28; the search radius is 1.5 * 0.3)
   const std::vector<std::array<int, 3>> offsets = {{0, 2, 0},  {5, 0, 1}, {9, 1, 1},   {16, -2, 1},
                                                    {24, 1, -2}, {30, -1, 0}, {38, 2, 2}, {45, 0, 2}};
-  for (const auto& o : offsets) images[static_cast<size_t>(o[0])] = f.displaced_image(f.anchors_src[static_cast<size_t>(o[0])], o[1], o[2]);
+  for (const auto& o : offsets) {
+    const size_t k = static_cast<size_t>(o[0]);
+    images[k] = f.displaced_image(f.anchors_src[k], o[1], o[2]);
+  }
   const auto history = refine_rounds(f, images, 0.3, 3);
   for (const auto& o : offsets) {
     const size_t k = static_cast<size_t>(o[0]);
@@ -119,7 +123,8 @@ TEST_CASE("refinement: a far displacement comes back step by step, each step wit
   for (size_t r = 1; r < history.size(); ++r) {
     INFO("round " << r);
     CHECK(f.target_distance(history[r][k], history[r - 1][k]) <= search + 1e-12);
-    if (history[r - 1][k] != truth) CHECK(f.target_distance(history[r][k], truth) < f.target_distance(history[r - 1][k], truth));
+    if (history[r - 1][k] != truth)
+      CHECK(f.target_distance(history[r][k], truth) < f.target_distance(history[r - 1][k], truth));
   }
   CHECK(history.back()[k] == truth);
 }
@@ -130,7 +135,8 @@ TEST_CASE("refinement: anchor lists of different lengths are rejected", "[refine
   std::vector<int> images;
   for (int v : f.anchors_src) images.push_back(f.truth(v));
   const Eigen::MatrixXd src_rows = rows_of(src_solver, f.anchors_src), dst_rows = rows_of(dst_solver, images);
-  std::vector<int> short_src(f.anchors_src.begin(), f.anchors_src.end() - 1), short_dst(images.begin(), images.end() - 1);
+  const std::vector<int> short_src(f.anchors_src.begin(), f.anchors_src.end() - 1);
+  const std::vector<int> short_dst(images.begin(), images.end() - 1);
   const Eigen::MatrixXd short_rows = dst_rows.topRows(dst_rows.rows() - 1);
   CHECK_THROWS_AS(refine_anchor_images(src_rows, short_src, dst_rows, images, 0.3), InvalidInputError);
   CHECK_THROWS_WITH(refine_anchor_images(src_rows, short_src, dst_rows, images, 0.3),
@@ -145,6 +151,7 @@ TEST_CASE("refinement: fewer than 4 anchors are returned as they are", "[refinem
   const EuclideanSolver src_solver(f.src.V), dst_solver(f.dst.V);
   const std::vector<int> src = {0, 10, 200};
   const std::vector<int> wrong = {f.truth(1), f.truth(11), f.truth(201)};  // each one vertex off
-  const std::vector<int> out = refine_anchor_images(rows_of(src_solver, src), src, rows_of(dst_solver, wrong), wrong, 0.3);
+  const std::vector<int> out =
+      refine_anchor_images(rows_of(src_solver, src), src, rows_of(dst_solver, wrong), wrong, 0.3);
   CHECK(out == wrong);  // too few voters to multilaterate
 }

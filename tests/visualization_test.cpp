@@ -73,7 +73,8 @@ TEST_CASE("transfer colors: through a vertex permutation each target vertex gets
   REQUIRE(T.rows() == dst.num_vertices());
   for (Eigen::Index i = 0; i < T.rows(); ++i) CHECK(T.row(i) == C.row(perm(i)));
   // and through the identity onto the mesh itself, the same colors
-  CHECK(transfer_colors(C, VertexMap(Eigen::VectorXi::LinSpaced(src.num_vertices(), 0, static_cast<int>(src.num_vertices()) - 1)), src) == C);
+  const int n = static_cast<int>(src.num_vertices());
+  CHECK(transfer_colors(C, VertexMap(Eigen::VectorXi::LinSpaced(n, 0, n - 1)), src) == C);
 }
 
 TEST_CASE("transfer colors: mean of the sources mapped together, unmatched (-1) and out-of-range entries "
