@@ -12,7 +12,9 @@ function(sc_add_test name)
                                              SC_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
                                              SC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_compile_options(${name} PRIVATE -Wall -Wextra)
-  catch_discover_tests(${name} PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
+  # --warn NoTests: a test whose name ctest mangled (a ';' splits it) matches nothing and must
+  # fail instead of passing with "No tests ran"
+  catch_discover_tests(${name} EXTRA_ARGS --warn NoTests PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endfunction()
 
 # one test file per header
@@ -28,23 +30,21 @@ sc_add_test(assignment_test)
 sc_add_test(sampling_test)
 sc_add_test(dense_map_test)
 sc_add_test(orientation_test)
-# The CLI tests run the spectral_corr binary (SC_BIN_DIR), so they exist only when it is built
-# here; otherwise (SPECTRAL_CORR_BUILD_APPS=OFF) one placeholder test reports them as skipped.
+# the CLI tests run SC_BIN_DIR/spectral_corr (tests/cli_run.h); without the apps
+# (SPECTRAL_CORR_BUILD_APPS=OFF) they report "SKIPPED:" and ctest counts them as skipped
+sc_add_test(cli_bad_input_test)
+sc_add_test(determinism_test)
 if(TARGET spectral_corr_cli)
-  sc_add_test(cli_bad_input_test)
   add_dependencies(cli_bad_input_test spectral_corr_cli)
-  sc_add_test(determinism_test)
   add_dependencies(determinism_test spectral_corr_cli)
-else()
-  add_test(NAME cli_tests_skipped
-           COMMAND ${CMAKE_COMMAND} -E echo
-                   "SKIPPED: cli_bad_input_test and determinism_test need the spectral_corr CLI (SPECTRAL_CORR_BUILD_APPS=OFF)")
-  set_tests_properties(cli_tests_skipped PROPERTIES SKIP_REGULAR_EXPRESSION "SKIPPED:")
 endif()
 sc_add_test(mesh_io_test)
 sc_add_test(mesh_checks_test)
 sc_add_test(pipeline_test)
 sc_add_test(evaluation_test)
+sc_add_test(refinement_test)
+sc_add_test(map_io_test)
+sc_add_test(visualization_test)
 
 # find_package(spectral_corr) from an outside project against the installed tree
 add_test(NAME consumer_find_package
