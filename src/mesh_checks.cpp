@@ -87,10 +87,17 @@ double degenerate_face_tolerance() { return 1e-12; }
 
 bool is_degenerate_face(const Mesh& mesh, Eigen::Index f) {
   const Eigen::Vector3d a = corner(mesh, f, 0), b = corner(mesh, f, 1), c = corner(mesh, f, 2);
-  const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
-  const double twice_area = (b - a).cross(c - a).norm();
-  // zero area up to rounding: |cross| <= tol * longest^2 (also catches coincident corners)
-  return !(twice_area > degenerate_face_tolerance() * longest2) || longest2 == 0.0;
+  // Edges divided by their largest coordinate difference first: the test is scale-invariant, and
+  // squaring coordinates of 1e-85 (or 1e+160) would underflow (overflow) and call a fine face
+  // degenerate (docs/robustness.md, bug 5).
+  const double size = std::max({(b - a).cwiseAbs().maxCoeff(), (c - b).cwiseAbs().maxCoeff(),
+                                (a - c).cwiseAbs().maxCoeff()});
+  if (!(size > 0)) return true;  // coincident corners
+  const Eigen::Vector3d u = (b - a) / size, v = (c - a) / size, w = (c - b) / size;
+  const double longest2 = std::max({u.squaredNorm(), v.squaredNorm(), w.squaredNorm()});
+  const double twice_area = u.cross(v).norm();
+  // zero area up to rounding: |cross| <= tol * longest^2
+  return !(twice_area > degenerate_face_tolerance() * longest2);
 }
 
 Eigen::Index count_degenerate_faces(const Mesh& mesh) {

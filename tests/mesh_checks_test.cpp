@@ -172,3 +172,26 @@ TEST_CASE("orient_faces_consistently rejects a Moebius strip", "[mesh_checks]") 
   REQUIRE_THROWS_WITH(orient_faces_consistently(m, "strip"),
                       Catch::Contains("strip") && Catch::Contains("non-orientable"));
 }
+
+TEST_CASE("the zero-area test is scale-invariant: tiny and huge meshes are not degenerate (bug 5)", "[mesh_checks]") {
+  const Mesh base = procedural::icosphere(2);
+  REQUIRE(count_degenerate_faces(base) == 0);
+  for (double scale : {1e-150, 1e-85, 1e-30, 1e30, 1e150}) {
+    Mesh scaled = base;
+    scaled.V *= scale;
+    INFO("scale " << scale);
+    CHECK(count_degenerate_faces(scaled) == 0);
+    CHECK_NOTHROW(validate_mesh(scaled, "scaled"));
+  }
+  // a sliver stays a sliver at any scale
+  Mesh sliver;
+  sliver.V.resize(3, 3);
+  sliver.V << 0, 0, 0, 1, 0, 0, 0.5, 1e-14, 0;
+  sliver.F.resize(1, 3);
+  sliver.F << 0, 1, 2;
+  for (double scale : {1e-100, 1.0, 1e100}) {
+    Mesh s = sliver;
+    s.V *= scale;
+    CHECK(count_degenerate_faces(s) == 1);
+  }
+}
