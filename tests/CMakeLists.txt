@@ -37,6 +37,7 @@ sc_add_test(mesh_checks_test)
 sc_add_test(pipeline_test)
 sc_add_test(evaluation_test)
 sc_add_test(spectral_solve_test)
+sc_add_test(selection_test)
 
 # find_package(spectral_corr) from an outside project against the installed tree
 add_test(NAME consumer_find_package
