@@ -38,6 +38,7 @@ sc_add_test(pipeline_test)
 sc_add_test(evaluation_test)
 sc_add_test(spectral_solve_test)
 sc_add_test(selection_test)
+sc_add_test(embedding_test)
 
 # find_package(spectral_corr) from an outside project against the installed tree
 add_test(NAME consumer_find_package
