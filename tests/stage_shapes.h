@@ -13,6 +13,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <random>
 #include <vector>
@@ -173,6 +174,18 @@ inline std::vector<int> mirror_on_base(const OwnedShape& s) {
     out.push_back(it == s.base.end() ? -1 : static_cast<int>(it - s.base.begin()));
   }
   return out;
+}
+
+/// Mean distance from each base vertex to its nearest other one (a sampling radius).
+inline double mean_spacing(const Eigen::MatrixXd& D) {
+  double sum = 0;
+  for (Eigen::Index i = 0; i < D.rows(); ++i) {
+    double nearest = std::numeric_limits<double>::infinity();
+    for (Eigen::Index j = 0; j < D.cols(); ++j)
+      if (j != i) nearest = std::min(nearest, D(i, j));
+    sum += nearest;
+  }
+  return sum / double(D.rows());
 }
 
 /// The first n vertex ids.
