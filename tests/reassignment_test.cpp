@@ -121,7 +121,6 @@ TEST_CASE("OrientationAgreement accepts the pairs of a direct map and rejects th
   const int n = A.num_base();
   const BaseAssignment direct = sc_test::truth_assignment(f.b.truth);
   const BaseAssignment mirrored = sc_test::truth_assignment(mirror.truth);
-  // (OrientationAgreement keeps references to the SampledShapes: they must outlive it)
   const OrientationAgreement direct_plus(direct, A, B, +1.0, 6);
   const OrientationAgreement direct_minus(direct, A, B, -1.0, 6);
   const OrientationAgreement mirror_plus(mirrored, A, C, +1.0, 6);
@@ -139,6 +138,20 @@ TEST_CASE("OrientationAgreement accepts the pairs of a direct map and rejects th
   CHECK(rejected_mirror == n);
   CHECK(accepted_mirror == n);
 
+  SECTION("built from temporary views (the views are copied, not referenced)") {
+    // With references to the views, both objects below would read whatever later occupies
+    // the temporaries' stack slots (here: the second one's mirror view); ASan reports it as
+    // stack-use-after-scope.
+    const OrientationAgreement direct_tmp(direct, f.a.view(), f.b.shape.view(), +1.0, 6);
+    const OrientationAgreement mirror_tmp(mirrored, f.a.view(), mirror.shape.view(), +1.0, 6);
+    int accepted = 0, rejected = 0;
+    for (int i = 0; i < n; ++i) {
+      accepted += direct_tmp(i, f.b.truth[static_cast<size_t>(i)]);
+      rejected += !mirror_tmp(i, mirror.truth[static_cast<size_t>(i)]);
+    }
+    CHECK(accepted == n);
+    CHECK(rejected == n);
+  }
   SECTION("the vote leaves the pair's own anchor out, so it judges an unmatched target too") {
     // the assignment without source 0: its true pair is still accepted
     BaseAssignment partial = direct;

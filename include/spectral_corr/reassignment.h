@@ -65,6 +65,8 @@ inline ImprovedSolution improve_by_reassignment(SpectralSolution seed, const Sam
 /// the assignment's majority orientation.
 class OrientationAgreement {
  public:
+  /// The meshes, base lists, distances and normals that \p A and \p B refer to must outlive the
+  /// object (the SampledShape views themselves are copied).
   /// \param a           the assignment (A → B), at least 3 pairs
   /// \param sign        +1 or -1: the majority orientation to agree with
   /// \param neighbours  nearest anchors per source base vertex (clamped to #a - 1)
@@ -106,8 +108,10 @@ class OrientationAgreement {
   }
 
  private:
-  const SampledShape& A_;
-  const SampledShape& B_;
+  // copies of the views (cheap: references inside), so that a temporary view such as
+  // `OrientationAgreement(a, shape.view(), ...)` does not leave dangling references
+  const SampledShape A_;
+  const SampledShape B_;
   double sign_;
   std::vector<Eigen::MatrixXd> src_nb_, dst_nb_;  ///< per source base vertex: #nb by 3 matched neighbours
 };
