@@ -1,0 +1,202 @@
+// paper_options() and describe_options() (pipeline.h): the --paper preset and the options line
+// written into every map's header.
+#include <spectral_corr/pipeline.h>
+
+#include <catch2/catch.hpp>
+#include <functional>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
+
+using namespace spectral_corr;
+
+namespace {
+/// Every result-affecting field of PipelineOptions, with a change of it. A field added to the
+/// options belongs here too (threads and progress do not affect the result and are left out).
+std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> result_affecting_changes() {
+  return {
+      {"geodesics", [](PipelineOptions& o) { o.geodesics = GeodesicMethod::Exact; }},
+      {"geodesics direct", [](PipelineOptions& o) { o.geodesics = GeodesicMethod::HeatDirect; }},
+      {"num_samples", [](PipelineOptions& o) { o.num_samples = 300; }},
+      {"radius_factor", [](PipelineOptions& o) { o.radius_factor = 0.02; }},
+      {"radius_factor, 5th digit", [](PipelineOptions& o) { o.radius_factor = 0.02001; }},
+      {"seed", [](PipelineOptions& o) { o.seed = 1; }},
+      {"alignment.normalize_scale", [](PipelineOptions& o) { o.alignment.normalize_scale = false; }},
+      {"alignment.test_axis_orders", [](PipelineOptions& o) { o.alignment.test_axis_orders = false; }},
+      {"geodesic_scale", [](PipelineOptions& o) { o.geodesic_scale = false; }},
+      {"hypotheses", [](PipelineOptions& o) { o.hypotheses = 3; }},
+      {"candidates.k", [](PipelineOptions& o) { o.candidates.k = 6; }},
+      {"affinity.c_factor", [](PipelineOptions& o) { o.affinity.c_factor = 2.6; }},
+      {"affinity.c_factor, 5th digit", [](PipelineOptions& o) { o.affinity.c_factor = 2.5004; }},
+      {"affinity.neighbourhood_factor", [](PipelineOptions& o) { o.affinity.neighbourhood_factor = 4.0; }},
+      {"affinity.relative_tolerance", [](PipelineOptions& o) { o.affinity.relative_tolerance = 0.05; }},
+      {"affinity.diagonal", [](PipelineOptions& o) { o.affinity.diagonal = 0.1; }},
+      {"solve.eigen.max_iterations", [](PipelineOptions& o) { o.solve.eigen.max_iterations = 50; }},
+      {"solve.eigen.tolerance", [](PipelineOptions& o) { o.solve.eigen.tolerance = 1e-6; }},
+      {"solve.eigen.subspace_size", [](PipelineOptions& o) { o.solve.eigen.subspace_size = 30; }},
+      {"solve.eigen.dense_below", [](PipelineOptions& o) { o.solve.eigen.dense_below = 16; }},
+      {"solve.assignment.min_relative_score", [](PipelineOptions& o) { o.solve.assignment.min_relative_score = 0.1; }},
+      {"solve.orientation.neighbours", [](PipelineOptions& o) { o.solve.orientation.neighbours = 8; }},
+      {"solve.orientation.skip", [](PipelineOptions& o) { o.solve.orientation.skip = 1; }},
+      {"reassignment.rounds", [](PipelineOptions& o) { o.reassignment.rounds = 1; }},
+      {"reassignment.orientation_rounds", [](PipelineOptions& o) { o.reassignment.orientation_rounds = 1; }},
+      {"reassignment.orientation_consistency_factor",
+       [](PipelineOptions& o) { o.reassignment.orientation_consistency_factor = 1.5; }},
+      {"symmetry.max_self_maps", [](PipelineOptions& o) { o.symmetry.max_self_maps = 1; }},
+      {"symmetry.self_alignments", [](PipelineOptions& o) { o.symmetry.self_alignments = 4; }},
+      {"symmetry.identity_chamfer", [](PipelineOptions& o) { o.symmetry.identity_chamfer = 1e-9; }},
+      {"symmetry.min_mean_displacement", [](PipelineOptions& o) { o.symmetry.min_mean_displacement = 3.0; }},
+      {"symmetry.min_seeds", [](PipelineOptions& o) { o.symmetry.min_seeds = 8; }},
+      {"selection.prefer_orientation_preserving",
+       [](PipelineOptions& o) { o.selection.prefer_orientation_preserving = false; }},
+      {"selection.consistency_factor", [](PipelineOptions& o) { o.selection.consistency_factor = 1.5; }},
+      {"refinement.iterations", [](PipelineOptions& o) { o.refinement.iterations = 1; }},
+      {"refinement.neighbours", [](PipelineOptions& o) { o.refinement.neighbours = 100; }},
+      {"refinement.inverse_distance_weights", [](PipelineOptions& o) { o.refinement.inverse_distance_weights = false; }},
+      {"refinement.search_factor", [](PipelineOptions& o) { o.refinement.search_factor = 2.0; }},
+      {"dense.num_anchors", [](PipelineOptions& o) { o.dense.num_anchors = 8; }},
+      {"dense.slack_factor", [](PipelineOptions& o) { o.dense.slack_factor = 3.0; }},
+  };
+}
+
+/// Names of the result-affecting fields in which a and b differ.
+std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineOptions& b) {
+  std::set<std::string> out;
+  auto cmp = [&](const char* name, bool same) {
+    if (!same) out.insert(name);
+  };
+  cmp("geodesics", a.geodesics == b.geodesics);
+  cmp("num_samples", a.num_samples == b.num_samples);
+  cmp("radius_factor", a.radius_factor == b.radius_factor);
+  cmp("seed", a.seed == b.seed);
+  cmp("alignment.normalize_scale", a.alignment.normalize_scale == b.alignment.normalize_scale);
+  cmp("alignment.test_axis_orders", a.alignment.test_axis_orders == b.alignment.test_axis_orders);
+  cmp("geodesic_scale", a.geodesic_scale == b.geodesic_scale);
+  cmp("hypotheses", a.hypotheses == b.hypotheses);
+  cmp("candidates.k", a.candidates.k == b.candidates.k);
+  cmp("affinity.c_factor", a.affinity.c_factor == b.affinity.c_factor);
+  cmp("affinity.neighbourhood_factor", a.affinity.neighbourhood_factor == b.affinity.neighbourhood_factor);
+  cmp("affinity.relative_tolerance", a.affinity.relative_tolerance == b.affinity.relative_tolerance);
+  cmp("affinity.diagonal", a.affinity.diagonal == b.affinity.diagonal);
+  cmp("solve.eigen.max_iterations", a.solve.eigen.max_iterations == b.solve.eigen.max_iterations);
+  cmp("solve.eigen.tolerance", a.solve.eigen.tolerance == b.solve.eigen.tolerance);
+  cmp("solve.eigen.subspace_size", a.solve.eigen.subspace_size == b.solve.eigen.subspace_size);
+  cmp("solve.eigen.dense_below", a.solve.eigen.dense_below == b.solve.eigen.dense_below);
+  cmp("solve.assignment.min_relative_score",
+      a.solve.assignment.min_relative_score == b.solve.assignment.min_relative_score);
+  cmp("solve.orientation.neighbours", a.solve.orientation.neighbours == b.solve.orientation.neighbours);
+  cmp("solve.orientation.skip", a.solve.orientation.skip == b.solve.orientation.skip);
+  cmp("reassignment.rounds", a.reassignment.rounds == b.reassignment.rounds);
+  cmp("reassignment.orientation_rounds", a.reassignment.orientation_rounds == b.reassignment.orientation_rounds);
+  cmp("reassignment.orientation_consistency_factor",
+      a.reassignment.orientation_consistency_factor == b.reassignment.orientation_consistency_factor);
+  cmp("symmetry.max_self_maps", a.symmetry.max_self_maps == b.symmetry.max_self_maps);
+  cmp("symmetry.self_alignments", a.symmetry.self_alignments == b.symmetry.self_alignments);
+  cmp("symmetry.identity_chamfer", a.symmetry.identity_chamfer == b.symmetry.identity_chamfer);
+  cmp("symmetry.min_mean_displacement", a.symmetry.min_mean_displacement == b.symmetry.min_mean_displacement);
+  cmp("symmetry.min_seeds", a.symmetry.min_seeds == b.symmetry.min_seeds);
+  cmp("selection.prefer_orientation_preserving",
+      a.selection.prefer_orientation_preserving == b.selection.prefer_orientation_preserving);
+  cmp("selection.consistency_factor", a.selection.consistency_factor == b.selection.consistency_factor);
+  cmp("refinement.iterations", a.refinement.iterations == b.refinement.iterations);
+  cmp("refinement.neighbours", a.refinement.neighbours == b.refinement.neighbours);
+  cmp("refinement.inverse_distance_weights",
+      a.refinement.inverse_distance_weights == b.refinement.inverse_distance_weights);
+  cmp("refinement.search_factor", a.refinement.search_factor == b.refinement.search_factor);
+  cmp("dense.num_anchors", a.dense.num_anchors == b.dense.num_anchors);
+  cmp("dense.slack_factor", a.dense.slack_factor == b.dense.slack_factor);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("the field comparison of this test sees every listed change", "[pipeline_options]") {
+  // guards the two lists above against each other
+  for (const auto& change : result_affecting_changes()) {
+    PipelineOptions o;
+    change.second(o);
+    INFO(change.first);
+    CHECK(differing_fields(o, PipelineOptions{}).size() == 1);
+  }
+}
+
+TEST_CASE("paper_options sets exactly the paper's switches", "[pipeline_options]") {
+  const PipelineOptions d, p = paper_options();
+  const std::set<std::string> expected = {"affinity.neighbourhood_factor", "geodesic_scale",
+                                          "hypotheses",                   "reassignment.rounds",
+                                          "reassignment.orientation_rounds", "symmetry.max_self_maps",
+                                          "selection.prefer_orientation_preserving", "refinement.iterations"};
+  CHECK(differing_fields(p, d) == expected);
+  CHECK(p.affinity.neighbourhood_factor == 0.0);  // global affinity: every pair interacts
+  CHECK_FALSE(p.geodesic_scale);                  // sqrt(area) scale
+  CHECK(p.hypotheses == 1);
+  CHECK(p.reassignment.rounds == 0);
+  CHECK(p.reassignment.orientation_rounds == 0);
+  CHECK(p.symmetry.max_self_maps == 0);
+  CHECK_FALSE(p.selection.prefer_orientation_preserving);
+  CHECK(p.refinement.iterations == 0);
+  // switches the defaults already have at the paper's values stay there
+  CHECK(p.affinity.relative_tolerance == 0.0);
+  CHECK(p.affinity.diagonal == 0.0);
+  CHECK(p.solve.assignment.min_relative_score == 0.0);
+  CHECK(p.alignment.normalize_scale);
+
+  SECTION("on top of a base: the base's other fields are kept") {
+    PipelineOptions base;
+    base.num_samples = 123;
+    base.seed = 7;
+    base.threads = 1;
+    base.candidates.k = 9;
+    base.affinity.c_factor = 3.0;
+    base.geodesics = GeodesicMethod::Exact;
+    base.hypotheses = 5;  // a paper switch: overridden
+    const PipelineOptions q = paper_options(base);
+    CHECK(differing_fields(q, base) == expected);
+    CHECK(q.num_samples == 123);
+    CHECK(q.seed == 7u);
+    CHECK(q.threads == 1);
+    CHECK(q.candidates.k == 9);
+    CHECK(q.affinity.c_factor == 3.0);
+    CHECK(q.geodesics == GeodesicMethod::Exact);
+    CHECK(q.hypotheses == 1);
+  }
+  SECTION("idempotent") { CHECK(differing_fields(paper_options(p), p).empty()); }
+}
+
+TEST_CASE("describe_options: the same options give the same line", "[pipeline_options]") {
+  const PipelineOptions a, b;
+  CHECK(describe_options(a) == describe_options(b));
+  CHECK(!describe_options(a).empty());
+  CHECK(describe_options(a).find('\n') == std::string::npos);  // one header line
+  CHECK(describe_options(paper_options()) != describe_options(a));
+}
+
+TEST_CASE("describe_options changes with every result-affecting option", "[pipeline_options]") {
+  const std::string base = describe_options(PipelineOptions{});
+  std::set<std::string> lines = {base};
+  for (const auto& change : result_affecting_changes()) {
+    PipelineOptions o;
+    change.second(o);
+    const std::string line = describe_options(o);
+    INFO(change.first << ": " << line);
+    CHECK(line != base);
+    CHECK(lines.insert(line).second);  // and differently from every other single change
+  }
+}
+
+TEST_CASE("describe_options does not depend on threads or progress", "[pipeline_options]") {
+  PipelineOptions o;
+  const std::string base = describe_options(o);
+  for (int t : {0, 1, 2, 64}) {
+    o.threads = t;
+    CHECK(describe_options(o) == base);
+  }
+  o.progress = [](const std::string&) {};
+  CHECK(describe_options(o) == base);
+  // also on top of non-default options
+  PipelineOptions p = paper_options();
+  p.num_samples = 77;
+  const std::string paper_line = describe_options(p);
+  p.threads = 3;
+  CHECK(describe_options(p) == paper_line);
+}
