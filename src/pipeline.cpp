@@ -2,33 +2,51 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 namespace spectral_corr {
 
 namespace {
-std::string fixed(double x, int digits) {
+/// Shortest decimal that reads back as exactly \p x: two options print alike only if equal.
+std::string num(double x) {
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  for (int digits = 1; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+    if (std::strtod(buf, nullptr) == x) break;
+  }
   return buf;
 }
+std::string flag(bool b) { return b ? "1" : "0"; }
 }  // namespace
 
 std::string describe_options(const PipelineOptions& o) {
-  return "samples=" + std::to_string(o.num_samples) + " radius=" + fixed(o.radius_factor, 4) +
-         " k=" + std::to_string(o.candidates.k) + " c=" + fixed(o.affinity.c_factor, 3) +
-         " neighbourhood=" + fixed(o.affinity.neighbourhood_factor, 2) +
-         " relative_tolerance=" + fixed(o.affinity.relative_tolerance, 3) +
+  // every field of PipelineOptions except threads and progress (tests/pipeline_options_test.cpp)
+  return "samples=" + std::to_string(o.num_samples) + " radius=" + num(o.radius_factor) +
+         " k=" + std::to_string(o.candidates.k) + " c=" + num(o.affinity.c_factor) +
+         " neighbourhood=" + num(o.affinity.neighbourhood_factor) +
+         " relative_tolerance=" + num(o.affinity.relative_tolerance) + " diagonal=" + num(o.affinity.diagonal) +
          (o.geodesic_scale ? " geodesic_scale" : " area_scale") + " geodesics=" + to_string(o.geodesics) +
-         " hypotheses=" + std::to_string(o.hypotheses) + " reassign=" + std::to_string(o.reassignment.rounds) +
+         " normalize_scale=" + flag(o.alignment.normalize_scale) + " axis_orders=" + flag(o.alignment.test_axis_orders) +
+         " hypotheses=" + std::to_string(o.hypotheses) +
+         " eigen=" + std::to_string(o.solve.eigen.max_iterations) + "/" + num(o.solve.eigen.tolerance) + "/" +
+         std::to_string(o.solve.eigen.subspace_size) + "/" + std::to_string(o.solve.eigen.dense_below) +
+         " min_score=" + num(o.solve.assignment.min_relative_score) +
+         " reassign=" + std::to_string(o.reassignment.rounds) +
          " orient_rounds=" + std::to_string(o.reassignment.orientation_rounds) +
+         " orient_factor=" + num(o.reassignment.orientation_consistency_factor) +
          " symmetry_maps=" + std::to_string(o.symmetry.max_self_maps) +
          " self_alignments=" + std::to_string(o.symmetry.self_alignments) +
-         " prefer_orientation=" + (o.selection.prefer_orientation_preserving ? "1" : "0") +
+         " identity_chamfer=" + num(o.symmetry.identity_chamfer) +
+         " min_displacement=" + num(o.symmetry.min_mean_displacement) +
+         " min_seeds=" + std::to_string(o.symmetry.min_seeds) +
+         " prefer_orientation=" + flag(o.selection.prefer_orientation_preserving) +
+         " select_factor=" + num(o.selection.consistency_factor) +
          " refine=" + std::to_string(o.refinement.iterations) +
          " refine_neighbours=" + std::to_string(o.refinement.neighbours) +
          (o.refinement.inverse_distance_weights ? "" : " refine_unweighted") +
-         " dense_anchors=" + std::to_string(o.dense.num_anchors) +
+         " refine_search=" + num(o.refinement.search_factor) +
+         " dense_anchors=" + std::to_string(o.dense.num_anchors) + " dense_slack=" + num(o.dense.slack_factor) +
          " orient=" + std::to_string(o.solve.orientation.neighbours) + "/" + std::to_string(o.solve.orientation.skip) +
          " seed=" + std::to_string(o.seed);
 }
