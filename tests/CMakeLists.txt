@@ -41,10 +41,16 @@ endif()
 sc_add_test(mesh_io_test)
 sc_add_test(mesh_checks_test)
 sc_add_test(pipeline_test)
+sc_add_test(pipeline_options_test)
 sc_add_test(evaluation_test)
 sc_add_test(refinement_test)
 sc_add_test(map_io_test)
 sc_add_test(visualization_test)
+sc_add_test(spectral_solve_test)
+sc_add_test(selection_test)
+sc_add_test(embedding_test)
+sc_add_test(reassignment_test)
+sc_add_test(symmetry_test)
 
 # find_package(spectral_corr) from an outside project against the installed tree
 add_test(NAME consumer_find_package
