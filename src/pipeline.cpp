@@ -37,7 +37,6 @@ std::string describe_options(const PipelineOptions& o) {
          " orient_factor=" + num(o.reassignment.orientation_consistency_factor) +
          " symmetry_maps=" + std::to_string(o.symmetry.max_self_maps) +
          " self_alignments=" + std::to_string(o.symmetry.self_alignments) +
-         " identity_chamfer=" + num(o.symmetry.identity_chamfer) +
          " min_displacement=" + num(o.symmetry.min_mean_displacement) +
          " min_seeds=" + std::to_string(o.symmetry.min_seeds) +
          " prefer_orientation=" + flag(o.selection.prefer_orientation_preserving) +

@@ -45,7 +45,6 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
        [](PipelineOptions& o) { o.reassignment.orientation_consistency_factor = 1.5; }},
       {"symmetry.max_self_maps", [](PipelineOptions& o) { o.symmetry.max_self_maps = 1; }},
       {"symmetry.self_alignments", [](PipelineOptions& o) { o.symmetry.self_alignments = 4; }},
-      {"symmetry.identity_chamfer", [](PipelineOptions& o) { o.symmetry.identity_chamfer = 1e-9; }},
       {"symmetry.min_mean_displacement", [](PipelineOptions& o) { o.symmetry.min_mean_displacement = 3.0; }},
       {"symmetry.min_seeds", [](PipelineOptions& o) { o.symmetry.min_seeds = 8; }},
       {"selection.prefer_orientation_preserving",
@@ -93,7 +92,6 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
       a.reassignment.orientation_consistency_factor == b.reassignment.orientation_consistency_factor);
   cmp("symmetry.max_self_maps", a.symmetry.max_self_maps == b.symmetry.max_self_maps);
   cmp("symmetry.self_alignments", a.symmetry.self_alignments == b.symmetry.self_alignments);
-  cmp("symmetry.identity_chamfer", a.symmetry.identity_chamfer == b.symmetry.identity_chamfer);
   cmp("symmetry.min_mean_displacement", a.symmetry.min_mean_displacement == b.symmetry.min_mean_displacement);
   cmp("symmetry.min_seeds", a.symmetry.min_seeds == b.symmetry.min_seeds);
   cmp("selection.prefer_orientation_preserving",

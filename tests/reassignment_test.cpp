@@ -38,7 +38,7 @@ SpectralSolution as_solution(const BaseAssignment& a, const SampledShape& A, con
 BaseAssignment corrupted(const std::vector<int>& truth) {
   BaseAssignment a = sc_test::truth_assignment(truth);
   std::vector<size_t> hit;
-  for (size_t q = 0; q < a.size(); q += 5) hit.push_back(q);
+  for (int q = 0; q < a.size(); q += 5) hit.push_back(q);
   const int first = a.dst[hit[0]];
   for (size_t h = 0; h + 1 < hit.size(); ++h) a.dst[hit[h]] = a.dst[hit[h + 1]];
   a.dst[hit.back()] = first;

@@ -81,7 +81,7 @@ TEST_CASE("solve_candidates on a rigidly moved, vertex-permuted copy recovers th
   const AffinityParameters params = global_params(f.radius);
   const SpectralSolution s = solve_candidates(P, f.a.view(), b.shape.view(), params, SolveOptions{}, f.a.unit());
 
-  REQUIRE(s.assignment.size() == static_cast<size_t>(n));
+  REQUIRE(s.assignment.size() == n);
   CHECK(sc_test::correct_pairs(s.assignment, b.truth) == n);
   // the copy's own exact geodesics equal the source's up to round-off
   CHECK(s.score.isometric_error < 1e-9);

@@ -115,7 +115,7 @@ inline spectral_corr::CandidateSet candidates_around(const std::vector<int>& tru
 /// Number of pairs of \p a that match \p truth.
 inline int correct_pairs(const spectral_corr::BaseAssignment& a, const std::vector<int>& truth) {
   int n = 0;
-  for (size_t q = 0; q < a.size(); ++q) n += truth[static_cast<size_t>(a.src[q])] == a.dst[q];
+  for (int q = 0; q < a.size(); ++q) n += truth[static_cast<size_t>(a.src[q])] == a.dst[q];
   return n;
 }
 

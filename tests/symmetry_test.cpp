@@ -31,13 +31,13 @@ struct Fixture {
   /// Mean geodesic distance moved by the map, in radii.
   double displacement(const BaseAssignment& m) const {
     double sum = 0;
-    for (size_t q = 0; q < m.size(); ++q) sum += s.D(m.src[q], m.dst[q]);
+    for (int q = 0; q < m.size(); ++q) sum += s.D(m.src[q], m.dst[q]);
     return sum / double(m.size()) / radius;
   }
   /// Mean geodesic distance from each image to the mirror point of its source, in radii.
   double mirror_error(const BaseAssignment& m) const {
     double sum = 0;
-    for (size_t q = 0; q < m.size(); ++q) sum += s.rows(m.dst[q], mirror_of_base[static_cast<size_t>(m.src[q])]);
+    for (int q = 0; q < m.size(); ++q) sum += s.rows(m.dst[q], mirror_of_base[static_cast<size_t>(m.src[q])]);
     return sum / double(m.size()) / radius;
   }
 };
@@ -72,7 +72,7 @@ TEST_CASE("source_self_maps finds the mirror map of a symmetric shape", "[symmet
     CHECK(m.size() > 0);
     CHECK(f.displacement(m) >= o.min_mean_displacement);
     int fixed = 0;
-    for (size_t q = 0; q < m.size(); ++q) fixed += m.src[q] == m.dst[q];
+    for (int q = 0; q < m.size(); ++q) fixed += m.src[q] == m.dst[q];
     CHECK(fixed < static_cast<int>(m.size()) / 2);  // not the identity
     // the stored consistency is the map's score against the source itself
     CHECK(maps[k].consistency == Approx(consistency_score(m, f.s.D, f.s.D, f.params, f.s.view().num_base())));
@@ -111,38 +111,26 @@ TEST_CASE("source_self_maps: the cap, the displacement filter and the hypothesis
   CHECK(f.self_maps(o).size() <= 2);
 }
 
-// Reproduction: with an exactly mirror-symmetric base set, the mirror's self-alignment
-// hypothesis aligns the embedding onto itself as exactly as the identity does (chamfer ~1e-13),
-// so `identity_chamfer` (1e-12) skips it as "the identity" and the mirror map is never tried.
-// Telling the identity by its rotation (== I) rather than by its chamfer would not.
-TEST_CASE("source_self_maps on an exactly symmetric base set (known issue: the mirror is skipped)",
-          "[symmetry][!mayfail]") {
+// An exactly symmetric base set: the mirror's self-alignment has a chamfer of ~1e-13, which a
+// chamfer threshold would take for the identity; the identity is told by its rotation instead.
+TEST_CASE("source_self_maps finds the mirror of an exactly symmetric base set", "[symmetry]") {
   const OwnedShape s = sc_test::make_shape(sc_test::symmetric_blob(3), sc_test::first_vertices(42));
   const std::vector<int> sigma = sc_test::mirror_on_base(s);  // exact: the base set is symmetric
   REQUIRE(std::count(sigma.begin(), sigma.end(), -1) == 0);
   const double radius = sc_test::mean_spacing(s.D);
   const Eigen::MatrixXd embedding = classical_mds(s.D, 3).points;
   const Alignment self = align_embeddings(embedding, embedding, s.unit(), s.unit());
-  INFO("self-alignment chamfers: " << self.hypotheses[0].chamfer << ", " << self.hypotheses[1].chamfer << ", "
-                                   << self.hypotheses[2].chamfer);
+  REQUIRE(self.hypotheses[1].chamfer < 1e-9);  // the mirror aligns (almost) exactly
   const AffinityParameters params = resolve_affinity(AffinityOptions{}, radius);
   SymmetryOptions o;
   o.min_mean_displacement = 1.0;  // the mirror moves these 42 points ~2 radii on average
-  auto is_mirror = [&](const SelfMap& m) {
-    int right = 0;
-    for (size_t q = 0; q < m.map.size(); ++q) right += sigma[static_cast<size_t>(m.map.src[q])] == m.map.dst[q];
-    return m.map.size() == sigma.size() && right == static_cast<int>(sigma.size());
-  };
-  auto finds_mirror = [&](const SymmetryOptions& opts) {
-    const std::vector<SelfMap> maps =
-        source_self_maps(embedding, s.view(), s.unit(), radius, params, AlignmentOptions{}, {}, {}, opts);
-    return !maps.empty() && is_mirror(maps[0]);
-  };
-  // workaround: identity_chamfer 0 solves the identity too, which the displacement filter drops
-  SymmetryOptions no_skip = o;
-  no_skip.identity_chamfer = 0;
-  CHECK(finds_mirror(no_skip));
-  CHECK(finds_mirror(o));  // fails: the mirror's chamfer is below identity_chamfer
+  const std::vector<SelfMap> maps =
+      source_self_maps(embedding, s.view(), s.unit(), radius, params, AlignmentOptions{}, {}, {}, o);
+  REQUIRE_FALSE(maps.empty());
+  int right = 0;
+  for (int q = 0; q < maps[0].map.size(); ++q) right += sigma[maps[0].map.src[q]] == maps[0].map.dst[q];
+  CHECK(maps[0].map.size() == static_cast<int>(sigma.size()));
+  CHECK(right == static_cast<int>(sigma.size()));
 }
 
 TEST_CASE("composed_candidates: known answer on a path of 5 target base vertices", "[symmetry]") {

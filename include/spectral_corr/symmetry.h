@@ -29,9 +29,6 @@ struct SymmetryOptions {
   int max_self_maps = 3;
   /// Non-identity self-alignment hypotheses (best chamfer first) solved to find the self-maps.
   int self_alignments = 8;
-  /// A self-alignment hypothesis whose chamfer error is below this (normalized units) is the
-  /// identity rotation and is skipped.
-  double identity_chamfer = 1e-12;
   /// A self-map that moves the base vertices less than this many source sampling radii on
   /// average is the identity again (a small shift of it), not a symmetry.
   double min_mean_displacement = 4.0;
@@ -47,7 +44,7 @@ struct SelfMap {
 };
 
 /// \brief The source's intrinsic self-maps: the spectral assignment from the source to itself
-/// over its own self-alignment hypotheses (the identity skipped), self-maps that are the identity
+/// over its own self-alignment hypotheses (the identity rotation skipped), self-maps that are the identity
 /// again dropped, the most consistent kept (at most options.max_self_maps), most consistent first.
 /// \param embedding  #N by 3 MDS embedding of the source base vertices
 /// \param unit       source length unit (sqrt of its surface area)
@@ -60,7 +57,9 @@ inline std::vector<SelfMap> source_self_maps(const Eigen::MatrixXd& embedding, c
   std::vector<SelfMap> maps;
   int tried = 0;
   for (size_t h = 0; h < self.hypotheses.size() && tried < options.self_alignments; ++h) {
-    if (self.hypotheses[h].chamfer < options.identity_chamfer) continue;
+    // the identity rotation maps the embedding onto itself: skip it (by its rotation, not by a
+    // near-zero chamfer, which an exactly symmetric shape's mirror also has)
+    if (self.hypotheses[h].rotation == Eigen::Matrix3d::Identity()) continue;
     ++tried;
     const CandidateSet P = nearest_candidates(self.aligned_src(h), self.dst_points, candidates);
     SpectralSolution sigma = solve_candidates(P, src, src, params, solve, unit);
