@@ -247,19 +247,25 @@ void fill_component(const Mesh& mesh, const std::vector<int>& local_index, Geode
   const Eigen::RowVector3d centre = comp.V.colwise().mean();
   comp.V.rowwise() -= centre;
   double edge_sum = 0;
-  double max_area2 = 0;
   for (Eigen::Index f = 0; f < ncf; ++f) {
     const Eigen::Vector3d a = comp.V.row(comp.F(f, 0)), b = comp.V.row(comp.F(f, 1)), c = comp.V.row(comp.F(f, 2));
     edge_sum += (b - a).norm() + (c - b).norm() + (a - c).norm();
-    max_area2 = std::max(max_area2, (b - a).cross(c - a).squaredNorm());
   }
   const double mean_edge = edge_sum / (3.0 * static_cast<double>(ncf));
-  if (!(mean_edge > 0) || !std::isfinite(mean_edge) || !(max_area2 > 0)) {
-    throw InvalidInputError("geodesics: component with face " + std::to_string(comp.global_face[0]) +
-                            " has zero area (all its faces are degenerate)");
-  }
+  auto zero_area = [&] {
+    return InvalidInputError("geodesics: component with face " + std::to_string(comp.global_face[0]) +
+                             " has zero area (all its faces are degenerate)");
+  };
+  if (!(mean_edge > 0) || !std::isfinite(mean_edge)) throw zero_area();
   comp.scale = mean_edge;
   comp.V /= mean_edge;
+  // areas only after the normalization: squared areas of a mesh scaled by 1e-80 underflow to 0
+  double max_area2 = 0;
+  for (Eigen::Index f = 0; f < ncf; ++f) {
+    const Eigen::Vector3d a = comp.V.row(comp.F(f, 0)), b = comp.V.row(comp.F(f, 1)), c = comp.V.row(comp.F(f, 2));
+    max_area2 = std::max(max_area2, (b - a).cross(c - a).squaredNorm());
+  }
+  if (!(max_area2 > 0)) throw zero_area();
   if (method == GeodesicMethod::HeatDirect) {
     // Direct mode divides by face areas: a degenerate face gives NaN everywhere.
     for (Eigen::Index f = 0; f < ncf; ++f) {

@@ -36,6 +36,14 @@ Eigen::Vector3d area_vector(const Mesh& mesh, Eigen::Index f) {
   return (b - a).cross(c - a);
 }
 
+/// |v|, also when the squares of v's components underflow (a mesh scaled by 1e-85): the plain
+/// norm where it is non-zero (bit-identical results for ordinary meshes), else the scaled one.
+template <class Vec>
+double robust_norm(const Vec& v) {
+  const double n = v.norm();
+  return n > 0.0 || v.isZero(0.0) ? n : v.stableNorm();
+}
+
 /// The (at most two) faces incident to an undirected edge.
 struct EdgeFaces {
   Eigen::Index face[2] = {-1, -1};
@@ -238,7 +246,7 @@ Eigen::Index orient_faces_consistently(Mesh& mesh, const std::string& where) {
 
 double surface_area(const Mesh& mesh) {
   double area = 0.0;
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) area += 0.5 * area_vector(mesh, f).norm();
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) area += 0.5 * robust_norm(area_vector(mesh, f));
   return area;
 }
 
@@ -249,7 +257,7 @@ Eigen::MatrixXd vertex_normals(const Mesh& mesh) {
     for (int c = 0; c < 3; ++c) N.row(mesh.F(f, c)) += n;
   }
   for (Eigen::Index v = 0; v < N.rows(); ++v) {
-    const double len = N.row(v).norm();
+    const double len = robust_norm(N.row(v));
     if (len > 0.0) N.row(v) /= len;
   }
   return N;
@@ -258,7 +266,7 @@ Eigen::MatrixXd vertex_normals(const Mesh& mesh) {
 Eigen::VectorXd vertex_areas(const Mesh& mesh) {
   Eigen::VectorXd A = Eigen::VectorXd::Zero(mesh.V.rows());
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-    const double third = area_vector(mesh, f).norm() / 6.0;
+    const double third = robust_norm(area_vector(mesh, f)) / 6.0;
     for (int c = 0; c < 3; ++c) A(mesh.F(f, c)) += third;
   }
   return A;

@@ -702,13 +702,15 @@ TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (def
        << slip.str());
 }
 
-TEST_CASE("badly scaled meshes: the identity map on a rigid copy from 1e-30 to 1e30, beyond the float range "
+TEST_CASE("badly scaled meshes: the identity map on a rigid copy from 1e-150 to 1e30, beyond the float range "
           "exit 3",
           "[cli][numerics]") {
   SC_REQUIRE_CLI();
   TempDir dir;
   const sc::Mesh base = sc::procedural::articulated_tube(16, 10, 0.3, -0.4);
-  for (const double scale : {1e-8, 1e8, 1e-30, 1e30, 1e40}) {
+  // 1e-85 and 1e-150: squared coordinates underflow (bug 5, fixed: scale-free zero-area test,
+  // areas and normals without underflow)
+  for (const double scale : {1e-8, 1e8, 1e-30, 1e30, 1e-85, 1e-150, 1e40}) {
     DYNAMIC_SECTION("scale " << scale) {
       sc::Mesh a = base, b = moved(base);
       a.V *= scale;

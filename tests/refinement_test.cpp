@@ -155,3 +155,55 @@ TEST_CASE("refinement: fewer than 4 anchors are returned as they are", "[refinem
       refine_anchor_images(rows_of(src_solver, src), src, rows_of(dst_solver, wrong), wrong, 0.3);
   CHECK(out == wrong);  // too few voters to multilaterate
 }
+
+TEST_CASE("refine_anchors: the driver runs rounds until no anchor moves, with fresh scaled rows", "[refinement]") {
+  const Fixture f;
+  const EuclideanSolver src_solver(f.src.V), dst_solver(f.dst.V);
+  std::vector<int> exact, images;
+  for (int v : f.anchors_src) exact.push_back(f.truth(v));
+  images = exact;
+  images[5] = f.displaced_image(f.anchors_src[5], 0, 1);
+  images[30] = f.displaced_image(f.anchors_src[30], -1, 0);
+  const double scale = 1.0;  // isometric copy
+  MatchedAnchors start;
+  start.src_vertex = f.anchors_src;
+  start.dst_vertex = images;
+  start.src_rows = rows_of(src_solver, f.anchors_src);
+  start.dst_rows = rows_of(dst_solver, images) * scale;
+  RefinementOptions opt;
+  opt.iterations = 10;
+  std::vector<std::string> lines;
+  const MatchedAnchors out = refine_anchors(start, dst_solver, scale, 0.3, opt, 2,
+                                            [&](const std::string& s) { lines.push_back(s); });
+  CHECK(out.dst_vertex == exact);
+  CHECK(out.src_vertex == f.anchors_src);
+  // the rows belong to the final images (recomputed for every anchor that moved)
+  CHECK((out.dst_rows - rows_of(dst_solver, exact)).cwiseAbs().maxCoeff() < 1e-12);
+  // it stopped early: the round after the last move found nothing to move
+  CHECK(out.refinement_rounds >= 1);
+  CHECK(out.refinement_rounds < opt.iterations);
+  CHECK(static_cast<int>(lines.size()) == out.refinement_rounds + 1);
+  CHECK(lines.front() == "refining anchors, round 1/10");
+
+  opt.iterations = 0;  // off: nothing moves
+  const MatchedAnchors off = refine_anchors(start, dst_solver, scale, 0.3, opt, 1, nullptr);
+  CHECK(off.dst_vertex == images);
+  CHECK(off.refinement_rounds == 0);
+}
+
+TEST_CASE("matched_anchors gathers vertices and rows of base pairs; distance_rows equals single queries",
+          "[refinement]") {
+  const Fixture f;
+  const EuclideanSolver src_solver(f.src.V), dst_solver(f.dst.V);
+  const std::vector<int> src_base = {0, 7, 100, 440}, dst_base = {3, 50, 60, 70};
+  const Eigen::MatrixXd src_rows = distance_rows(src_solver, src_base, 2), dst_rows = distance_rows(dst_solver, dst_base, 0);
+  CHECK((src_rows - rows_of(src_solver, src_base)).cwiseAbs().maxCoeff() == 0.0);
+  CHECK((dst_rows - rows_of(dst_solver, dst_base)).cwiseAbs().maxCoeff() == 0.0);
+  // base pairs (2 -> 1) and (0 -> 3), target rows scaled by 0.5
+  const MatchedAnchors a = matched_anchors({2, 0}, {1, 3}, src_base, src_rows, dst_base, dst_rows, 0.5);
+  CHECK(a.src_vertex == std::vector<int>{100, 0});
+  CHECK(a.dst_vertex == std::vector<int>{50, 70});
+  CHECK((a.src_rows.row(0) - src_rows.row(2)).cwiseAbs().maxCoeff() == 0.0);
+  CHECK((a.dst_rows.row(1) - 0.5 * dst_rows.row(3)).cwiseAbs().maxCoeff() == 0.0);
+  CHECK_THROWS_AS(matched_anchors({0, 1}, {0}, src_base, src_rows, dst_base, dst_rows, 1.0), InvalidInputError);
+}
