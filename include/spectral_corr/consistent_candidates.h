@@ -54,11 +54,21 @@ CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::Ma
   ps.reserve(static_cast<size_t>(ns) * k);
   pd.reserve(static_cast<size_t>(ns) * k);
   Eigen::VectorXd support(nt);
-  std::vector<int> order;
+  std::vector<int> order, near;
   for (int i = 0; i < ns; ++i) {
+    // only anchors within the locality bound of i can contribute (pair_affinity is exactly 0
+    // beyond it, and leaving out +0.0 terms leaves the sum bit-identical): ~10 % of them
+    near.clear();
+    for (int l = 0; l < m; ++l)
+      if (!(sig_s(i, l) > params.max_src_distance)) near.push_back(l);
+    // support(j) accumulated anchor by anchor (each j still sums its terms in ascending l)
+    support.setZero();
+    for (int l : near) {
+      const double gs = sig_s(i, l);
+      for (int j = 0; j < nt; ++j) support(j) += pair_affinity(gs, sig_t(j, l), params);
+    }
     for (int j = 0; j < nt; ++j) {
-      double s = 0;
-      for (int l = 0; l < m; ++l) s += pair_affinity(sig_s(i, l), sig_t(j, l), params);
+      double s = support(j);
       if (own[i] >= 0)  // leave out i's own pair: it would favour its current image
         s -= pair_affinity(sig_s(i, own[i]), sig_t(j, own[i]), params);
       support(j) = (s > 0 && keep(i, j)) ? s : 0.0;  // keep may be costly

@@ -126,6 +126,27 @@ inline SamplingOptions sampling_options(const PipelineOptions& o, double unit) {
   return s;
 }
 
+/// \brief Solve and improve each candidate set (reassignment.h) side by side on `threads` threads
+/// (dynamic scheduling), then append reports and solutions in set order: the result does not
+/// depend on the thread count.
+inline void solve_hypotheses(const std::vector<CandidateSet>& sets, std::vector<HypothesisReport> reports,
+                             const SampledShape& src, const SampledShape& dst, const AffinityParameters& params,
+                             const PipelineOptions& o, double src_unit, int threads, MatchResult& out,
+                             std::vector<SpectralSolution>& solutions) {
+  std::vector<ImprovedHypothesis> solved(sets.size());
+  parallel_for_each(static_cast<int>(sets.size()), threads, [&](int h) {
+    solved[h] = solve_and_improve(sets[h], src, dst, params, o.candidates, o.solve, o.reassignment, src_unit);
+  });
+  for (size_t h = 0; h < sets.size(); ++h) {
+    reports[h].reassignments = solved[h].reassignments;
+    reports[h].orientation_rounds = solved[h].orientation_rounds;
+    reports[h].solve = solved[h].solution.stats;
+    reports[h].score = solved[h].solution.score;
+    out.hypotheses.push_back(reports[h]);
+    solutions.push_back(std::move(solved[h].solution));
+  }
+}
+
 /// sqrt(surface area) of a mesh, the length unit of the normalized errors.
 inline double length_unit(const Mesh& mesh) {
   const double area = surface_area(mesh);
@@ -201,18 +222,9 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   const SampledShape src_shape{src, S.base_vertices, E.src_distances, src_normals};
   const SampledShape dst_shape{dst, T.base_vertices, E.dst_distances, dst_normals};
   std::vector<SpectralSolution> solutions;
-  auto solve_and_improve = [&](const CandidateSet& P, HypothesisReport report) {
-    SpectralSolution first = solve_candidates(P, src_shape, dst_shape, params, o.solve, src_unit);
-    ImprovedSolution plain = improve_by_reassignment(std::move(first), src_shape, dst_shape, params, o.candidates,
-                                                     o.solve, o.reassignment, src_unit);
-    ImprovedSolution oriented = improve_by_orientation(std::move(plain.solution), src_shape, dst_shape, params,
-                                                       o.candidates, o.solve, o.reassignment, src_unit);
-    report.reassignments = plain.rounds_kept;
-    report.orientation_rounds = oriented.rounds_kept;
-    report.solve = oriented.solution.stats;
-    report.score = oriented.solution.score;
-    out.hypotheses.push_back(report);
-    solutions.push_back(std::move(oriented.solution));
+  auto solve_batch = [&](const std::vector<CandidateSet>& sets, std::vector<HypothesisReport> reports) {
+    detail::solve_hypotheses(sets, std::move(reports), src_shape, dst_shape, params, o, src_unit, threads, out,
+                             solutions);
   };
   auto scores = [&] {
     std::vector<SolutionScore> s;
@@ -220,28 +232,34 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
     return s;
   };
   const size_t num_h = std::min<size_t>(std::max(1, o.hypotheses), E.alignment.hypotheses.size());
+  say("spectral assignment of " + std::to_string(num_h) + " alignment hypotheses");
+  std::vector<CandidateSet> sets(num_h);
+  std::vector<HypothesisReport> reports(num_h);
   for (size_t h = 0; h < num_h; ++h) {
-    say("spectral assignment, hypothesis " + std::to_string(h + 1) + "/" + std::to_string(num_h));
-    HypothesisReport report;
-    report.chamfer = E.alignment.hypotheses[h].chamfer;
-    report.mirror = E.alignment.hypotheses[h].mirror;
-    solve_and_improve(nearest_candidates(E.alignment.aligned_src(h), E.alignment.dst_points, o.candidates), report);
+    reports[h].chamfer = E.alignment.hypotheses[h].chamfer;
+    reports[h].mirror = E.alignment.hypotheses[h].mirror;
+    sets[h] = nearest_candidates(E.alignment.aligned_src(h), E.alignment.dst_points, o.candidates);
   }
+  solve_batch(sets, reports);
 
   // 4. Compose the most consistent solution with the source's self-maps (symmetry.h).
   if (o.symmetry.max_self_maps > 0) {
     say("symmetry test: composing with the source's intrinsic self-maps");
     const std::vector<SelfMap> self_maps = source_self_maps(E.src.points, src_shape, src_unit, S.radius, params,
-                                                            o.alignment, o.candidates, o.solve, o.symmetry);
+                                                            o.alignment, o.candidates, o.solve, o.symmetry, threads);
     const BaseAssignment phi = solutions[most_consistent(scores())].assignment;
-    for (const ComposedCandidates& c : composed_candidates(phi, self_maps, E.dst_distances, out.num_src_samples,
-                                                           o.candidates.k, o.symmetry)) {
+    sets.clear();
+    reports.clear();
+    for (ComposedCandidates& c : composed_candidates(phi, self_maps, E.dst_distances, out.num_src_samples,
+                                                     o.candidates.k, o.symmetry)) {
       HypothesisReport report;
       report.chamfer = std::numeric_limits<double>::quiet_NaN();  // not from an alignment
       report.symmetry_composed = true;
       report.symmetry_seeds = c.seeds;
-      solve_and_improve(c.candidates, report);
+      reports.push_back(report);
+      sets.push_back(std::move(c.candidates));
     }
+    solve_batch(sets, reports);
   }
 
   // 5. Choose among all solutions (selection.h).

@@ -143,4 +143,24 @@ inline ImprovedSolution improve_by_orientation(SpectralSolution seed, const Samp
   return out;
 }
 
+/// A hypothesis solved and improved: the solution and the rounds each improvement kept.
+struct ImprovedHypothesis {
+  SpectralSolution solution;
+  int reassignments = 0;       ///< kept plain rounds
+  int orientation_rounds = 0;  ///< kept oriented rounds
+};
+
+/// \brief One hypothesis from its candidate set to its final solution: solve_candidates(), then
+/// improve_by_reassignment(), then improve_by_orientation().
+inline ImprovedHypothesis solve_and_improve(const CandidateSet& P, const SampledShape& A, const SampledShape& B,
+                                            const AffinityParameters& params, const CandidateOptions& candidates,
+                                            const SolveOptions& solve, const ReassignmentOptions& options,
+                                            double length_unit) {
+  ImprovedSolution plain = improve_by_reassignment(solve_candidates(P, A, B, params, solve, length_unit), A, B,
+                                                   params, candidates, solve, options, length_unit);
+  ImprovedSolution oriented =
+      improve_by_orientation(std::move(plain.solution), A, B, params, candidates, solve, options, length_unit);
+  return {std::move(oriented.solution), plain.rounds_kept, oriented.rounds_kept};
+}
+
 }  // namespace spectral_corr

@@ -14,6 +14,7 @@
 #include <spectral_corr/alignment.h>
 #include <spectral_corr/candidates.h>
 #include <spectral_corr/core/k_smallest.h>
+#include <spectral_corr/core/parallel.h>
 #include <spectral_corr/spectral_solve.h>
 
 #include <Eigen/Core>
@@ -49,20 +50,25 @@ struct SelfMap {
 /// \param embedding  #N by 3 MDS embedding of the source base vertices
 /// \param unit       source length unit (sqrt of its surface area)
 /// \param radius     source sampling radius (mesh units)
+/// \param threads    the self-alignments are solved side by side on this many threads
 inline std::vector<SelfMap> source_self_maps(const Eigen::MatrixXd& embedding, const SampledShape& src, double unit,
                                              double radius, const AffinityParameters& params,
                                              const AlignmentOptions& alignment, const CandidateOptions& candidates,
-                                             const SolveOptions& solve, const SymmetryOptions& options) {
+                                             const SolveOptions& solve, const SymmetryOptions& options,
+                                             int threads = 1) {
   const Alignment self = align_embeddings(embedding, embedding, unit, unit, alignment);
-  std::vector<SelfMap> maps;
-  int tried = 0;
-  for (size_t h = 0; h < self.hypotheses.size() && tried < options.self_alignments; ++h) {
+  std::vector<size_t> tried;  // the first self_alignments hypotheses other than the identity
+  for (size_t h = 0; h < self.hypotheses.size() && static_cast<int>(tried.size()) < options.self_alignments; ++h)
     // the identity rotation maps the embedding onto itself: skip it (by its rotation, not by a
     // near-zero chamfer, which an exactly symmetric shape's mirror also has)
-    if (self.hypotheses[h].rotation == Eigen::Matrix3d::Identity()) continue;
-    ++tried;
-    const CandidateSet P = nearest_candidates(self.aligned_src(h), self.dst_points, candidates);
-    SpectralSolution sigma = solve_candidates(P, src, src, params, solve, unit);
+    if (!(self.hypotheses[h].rotation == Eigen::Matrix3d::Identity())) tried.push_back(h);
+  std::vector<SpectralSolution> solved(tried.size());
+  parallel_for_each(static_cast<int>(tried.size()), threads, [&](int t) {
+    const CandidateSet P = nearest_candidates(self.aligned_src(tried[t]), self.dst_points, candidates);
+    solved[t] = solve_candidates(P, src, src, params, solve, unit);
+  });
+  std::vector<SelfMap> maps;
+  for (SpectralSolution& sigma : solved) {
     const BaseAssignment& s = sigma.assignment;
     double moved = 0;
     for (int q = 0; q < s.size(); ++q) moved += src.base_distances(s.src[q], s.dst[q]);

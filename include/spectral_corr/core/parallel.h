@@ -6,6 +6,7 @@
 /// joinable, or an exception escaping one, would terminate the process).
 
 #include <algorithm>
+#include <atomic>
 #include <exception>
 #include <mutex>
 #include <thread>
@@ -47,6 +48,28 @@ void parallel_for(Index n, int threads, Body&& body) {
   run_chunk(Index(0));
   for (auto& w : workers) w.join();
   if (first_error) std::rethrow_exception(first_error);
+}
+
+/// \brief Call `job(i)` for every i in [0, n) on up to `threads` threads, each thread taking the
+/// next unstarted index (dynamic scheduling: for a few jobs of uneven cost, such as the
+/// hypotheses of the assignment). Results must not depend on which thread ran a job.
+/// \throw the first exception thrown by a job, after every thread has been joined; jobs not yet
+///        started when a job throws are skipped
+template <class Job>
+void parallel_for_each(int n, int threads, Job&& job) {
+  if (n <= 0) return;
+  std::atomic<int> next{0};
+  std::atomic<bool> failed{false};
+  parallel_for(std::min(n, resolve_threads(threads)), threads, [&](int, int) {
+    for (int i = next++; i < n && !failed; i = next++) {
+      try {
+        job(i);
+      } catch (...) {
+        failed = true;
+        throw;
+      }
+    }
+  });
 }
 
 /// \brief Run two independent jobs, side by side when `parallel` (else one after the other).
