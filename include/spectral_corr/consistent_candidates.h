@@ -54,7 +54,7 @@ CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::Ma
   ps.reserve(static_cast<size_t>(ns) * k);
   pd.reserve(static_cast<size_t>(ns) * k);
   Eigen::VectorXd support(nt);
-  std::vector<int> order, near;
+  std::vector<int> near, positive, order;
   for (int i = 0; i < ns; ++i) {
     // only anchors within the locality bound of i can contribute (pair_affinity is exactly 0
     // beyond it, and leaving out +0.0 terms leaves the sum bit-identical): ~10 % of them
@@ -67,18 +67,24 @@ CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::Ma
       const double gs = sig_s(i, l);
       for (int j = 0; j < nt; ++j) support(j) += pair_affinity(gs, sig_t(j, l), params);
     }
+    positive.clear();
     for (int j = 0; j < nt; ++j) {
-      double s = support(j);
       if (own[i] >= 0)  // leave out i's own pair: it would favour its current image
-        s -= pair_affinity(sig_s(i, own[i]), sig_t(j, own[i]), params);
-      support(j) = (s > 0 && keep(i, j)) ? s : 0.0;  // keep may be costly
+        support(j) -= pair_affinity(sig_s(i, own[i]), sig_t(j, own[i]), params);
+      if (support(j) > 0) positive.push_back(j);
     }
-    k_smallest(nt, k, [&](int j) { return -support(j); }, order);  // largest support first
-    for (int q = 0; q < k; ++q) {
-      const int j = order[q];
-      if (!(support(j) > 0)) break;
+    // the K best pairs that `keep` accepts, best support first (ties by index): `keep` (costly)
+    // is asked only in that order and only until K are found
+    // (positive is ascending in j, so ties by position are ties by index)
+    const int num_positive = static_cast<int>(positive.size());
+    k_smallest(num_positive, num_positive, [&](int q) { return -support(positive[q]); }, order);
+    int taken = 0;
+    for (int q = 0; q < num_positive && taken < k; ++q) {
+      const int j = positive[order[q]];
+      if (!keep(i, j)) continue;
       ps.push_back(i);
       pd.push_back(j);
+      ++taken;
     }
   }
   CandidateSet P;
