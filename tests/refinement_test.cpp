@@ -191,7 +191,7 @@ TEST_CASE("refine_anchors: the driver runs rounds until no anchor moves, with fr
   CHECK(off.refinement_rounds == 0);
 }
 
-TEST_CASE("matched_anchors gathers vertices and rows of base pairs; distance_rows equals single queries",
+TEST_CASE("matched_anchors gathers vertices and rows of base pairs, distance_rows equals single queries",
           "[refinement]") {
   const Fixture f;
   const EuclideanSolver src_solver(f.src.V), dst_solver(f.dst.V);
