@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -96,16 +97,32 @@ inline double affinity_entry(const CandidateSet& P, Eigen::Index p, Eigen::Index
 template <class DerivedS, class DerivedT>
 Eigen::SparseMatrix<double> affinity_matrix(const CandidateSet& P, const Eigen::MatrixBase<DerivedS>& Ds,
                                             const Eigen::MatrixBase<DerivedT>& Dt, const AffinityParameters& a) {
-  const Eigen::Index n = P.size();
+  const int n = P.size();
   Eigen::SparseMatrix<double> out(n, n);
   std::vector<double> values;
   std::vector<int> rows;
   std::vector<int> outer(static_cast<size_t>(n) + 1, 0);
-  for (Eigen::Index q = 0; q < n; ++q) {
-    for (Eigen::Index p = 0; p < n; ++p) {
+  // Only candidates whose sources lie within the locality bound of q's source can be non-zero
+  // in column q (pair_affinity is exactly 0 beyond it): for each source, the rows of its
+  // columns, ascending (the same entries, in the same order, as a scan over every row).
+  const int num_src = n > 0 ? P.src.maxCoeff() + 1 : 0;
+  std::vector<std::vector<int>> of_source(num_src), rows_of_source(num_src);
+  std::vector<char> rows_ready(num_src, 0);
+  for (int p = 0; p < n; ++p) of_source[P.src(p)].push_back(p);
+  for (int q = 0; q < n; ++q) {
+    const int sq = P.src(q);
+    std::vector<int>& candidates = rows_of_source[sq];
+    if (!rows_ready[sq]) {
+      for (int i = 0; i < num_src; ++i)
+        if (!of_source[i].empty() && (i == sq || !(Ds.derived()(i, sq) > a.max_src_distance)))
+          candidates.insert(candidates.end(), of_source[i].begin(), of_source[i].end());
+      if (!std::is_sorted(candidates.begin(), candidates.end())) std::sort(candidates.begin(), candidates.end());
+      rows_ready[sq] = 1;
+    }
+    for (const int p : candidates) {
       const double w = (p == q) ? a.diagonal : affinity_entry(P, p, q, Ds.derived(), Dt.derived(), a);
       if (w > 0) {
-        rows.push_back(static_cast<int>(p));
+        rows.push_back(p);
         values.push_back(w);
       }
     }
