@@ -57,34 +57,66 @@ inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixX
     S.row(k) = src_rows.row(anchor_src[k]);
     T.row(k) = dst_rows.row(anchor_dst[k]);
   }
-  // For each anchor image, the target vertices ordered by distance to it (disk queries by prefix).
-  std::vector<std::vector<int>> by_distance(m);
-  for (size_t k = 0; k < m; ++k) {
-    const auto row = T.row(k);
-    k_smallest(static_cast<int>(nvt), static_cast<int>(nvt), [&](int w) { return row(w); }, by_distance[k]);
-  }
-
-  VertexMap map(nvs);
-  auto work = [&](Eigen::Index begin, Eigen::Index end) {
+  // 1. Each source vertex's signature anchors (nearest first) and its search limit.
+  const int num_anchors = static_cast<int>(m);
+  std::vector<int> signature(static_cast<size_t>(nvs) * na);  // na anchors per source vertex
+  std::vector<double> limit(nvs);                             // +inf: unreachable, mapped to -1
+  parallel_for(nvs, threads, [&](Eigen::Index begin, Eigen::Index end) {
     std::vector<int> anchors;
     for (Eigen::Index v = begin; v < end; ++v) {
-      k_smallest(static_cast<int>(m), na, [&](int k) { return S(k, v); }, anchors);
-      const int k1 = anchors[0];
-      const double d1 = S(k1, v);
-      if (!std::isfinite(d1)) {
+      k_smallest(num_anchors, na, [&](int k) { return S(k, v); }, anchors);
+      std::copy(anchors.begin(), anchors.begin() + na, signature.begin() + v * na);
+      const double d1 = S(anchors[0], v);
+      limit[v] = std::isfinite(d1) ? d1 + slack : std::numeric_limits<double>::infinity();
+    }
+  });
+  // 2. For each anchor image, the target vertices within the largest limit any vertex searches
+  //    around it, ordered by distance (each search is a prefix). The nearest vertex is always
+  //    kept, so every search has a fallback, as with the full order.
+  std::vector<double> reach(m, -std::numeric_limits<double>::infinity());
+  for (Eigen::Index v = 0; v < nvs; ++v)
+    if (std::isfinite(limit[v])) {
+      const int k1 = signature[v * na];
+      reach[k1] = std::max(reach[k1], limit[v]);
+    }
+  std::vector<std::vector<int>> by_distance(m);
+  parallel_for(num_anchors, threads, [&](int begin, int end) {
+    for (int k = begin; k < end; ++k) {
+      if (!(reach[k] > -std::numeric_limits<double>::infinity())) continue;  // no vertex searches here
+      std::vector<int>& order = by_distance[k];
+      Eigen::Index nearest = 0;
+      for (Eigen::Index w = 0; w < nvt; ++w) {
+        if (T(k, w) <= reach[k]) order.push_back(static_cast<int>(w));
+        if (T(k, w) < T(k, nearest)) nearest = w;
+      }
+      if (std::find(order.begin(), order.end(), nearest) == order.end()) order.push_back(static_cast<int>(nearest));
+      std::sort(order.begin(), order.end(), [&](int a, int b) { return T(k, a) < T(k, b) || (T(k, a) == T(k, b) && a < b); });
+    }
+  });
+
+  // 3. The image of v: the vertex in its disk whose distances to the signature anchors' images
+  //    match v's best (least squares), the search pruned by the best cost so far.
+  VertexMap map(nvs);
+  parallel_for(nvs, threads, [&](Eigen::Index begin, Eigen::Index end) {
+    for (Eigen::Index v = begin; v < end; ++v) {
+      if (!std::isfinite(limit[v])) {
         map(v) = -1;
         continue;
       }
+      const int* anchors = signature.data() + v * na;
+      const int k1 = anchors[0];
       const auto& order = by_distance[k1];
-      const double limit = d1 + slack;
       double best = std::numeric_limits<double>::infinity();
       int best_w = order[0];
+      const double d1 = S(k1, v);
       for (int w : order) {
-        if (T(k1, w) > limit) break;
+        if (T(k1, w) > limit[v]) break;
+        // the first term of the cost, (d1 - T(k1, w))^2, only grows from here on (T ascending):
+        // once it alone reaches the best cost, no later vertex can beat it
+        if (T(k1, w) > d1 && (d1 - T(k1, w)) * (d1 - T(k1, w)) >= best) break;
         double cost = 0.0;
         for (int j = 0; j < na && cost < best; ++j) {
-          const int k = anchors[j];
-          const double diff = S(k, v) - T(k, w);
+          const double diff = S(anchors[j], v) - T(anchors[j], w);
           cost += diff * diff;
         }
         if (cost < best) {
@@ -94,8 +126,7 @@ inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixX
       }
       map(v) = best_w;
     }
-  };
-  parallel_for(nvs, threads, work);
+  });
   return map;
 }
 
