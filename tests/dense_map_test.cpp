@@ -27,11 +27,17 @@ TEST_CASE("dense map from exact anchors on a vertex-permuted copy recovers the p
     dst_rows.row(k) = sh.distances_from(inverse(s.base_vertices[k])).transpose();
   }
   const VertexMap map = dense_map(s.distances, dst_rows, anchors, anchors, s.radius, DenseMapOptions{}, 2);
+  // the same from the anchor rows directly (here every base vertex is an anchor, in order)
+  CHECK(dense_map(s.distances, dst_rows, s.radius, DenseMapOptions{}, 1) == map);
   int correct = 0;
   for (Eigen::Index v = 0; v < map.size(); ++v) correct += (map(v) == inverse(v));
   CHECK(correct == map.size());
 }
 
 TEST_CASE("dense map needs anchors", "[dense_map]") {
-  CHECK_THROWS_AS(dense_map(Eigen::MatrixXd::Zero(2, 4), Eigen::MatrixXd::Zero(2, 4), {}, {}, 1.0), InvalidInputError);
+  const std::vector<int> none;
+  CHECK_THROWS_AS(dense_map(Eigen::MatrixXd::Zero(2, 4), Eigen::MatrixXd::Zero(2, 4), none, none, 1.0), InvalidInputError);
+  // anchor rows given directly: none, or a different number on the two sides
+  CHECK_THROWS_AS(dense_map(Eigen::MatrixXd(0, 4), Eigen::MatrixXd(0, 4), 1.0), InvalidInputError);
+  CHECK_THROWS_AS(dense_map(Eigen::MatrixXd::Zero(3, 4), Eigen::MatrixXd::Zero(2, 4), 1.0), InvalidInputError);
 }

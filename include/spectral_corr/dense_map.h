@@ -32,31 +32,23 @@ struct DenseMapOptions {
   double slack_factor = 2.0;
 };
 
-/// \brief Dense map of every source vertex from a base correspondence.
-/// \param src_rows   #Ns by #Vs geodesic distances from the source base vertices
-/// \param dst_rows   #Nt by #Vt geodesic distances from the target base vertices
-/// \param anchor_src #m source base indices (rows of src_rows) of the matched pairs
-/// \param anchor_dst #m target base indices (rows of dst_rows), anchor_src[k] <-> anchor_dst[k]
-/// \param dst_radius sampling radius of the target (mesh units)
+/// \brief Dense map of every source vertex from matched anchors.
+/// \param S  #m by #Vs geodesic distances from the source anchors: S(k, v) = d_S(anchor k, v)
+/// \param T  #m by #Vt geodesic distances from their target images (row k matches row k), in
+///           the source's length units
+/// \param dst_radius sampling radius of the target (same units)
 /// \param threads    worker threads (0 = hardware concurrency); the result does not depend on it
 /// \return #Vs target vertex per source vertex; -1 for a source vertex that no anchor reaches
 ///         (another connected component)
-/// \throw InvalidInputError when there is no anchor
-inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixXd& dst_rows,
-                           const std::vector<int>& anchor_src, const std::vector<int>& anchor_dst,
-                           double dst_radius, const DenseMapOptions& options = {}, int threads = 1) {
-  const size_t m = anchor_src.size();
-  if (m == 0 || anchor_dst.size() != m) throw InvalidInputError("dense_map: no matched anchors");
-  const Eigen::Index nvs = src_rows.cols(), nvt = dst_rows.cols();
+/// \throw InvalidInputError when there is no anchor or the row counts differ
+inline VertexMap dense_map(const Eigen::MatrixXd& S, const Eigen::MatrixXd& T, double dst_radius,
+                           const DenseMapOptions& options = {}, int threads = 1) {
+  if (S.rows() == 0 || T.rows() != S.rows()) throw InvalidInputError("dense_map: no matched anchors");
+  const size_t m = S.rows();
+  const Eigen::Index nvs = S.cols(), nvt = T.cols();
   const int na = std::max(1, std::min<int>(options.num_anchors, static_cast<int>(m)));
   const double slack = options.slack_factor * dst_radius;
 
-  // Anchor rows, gathered contiguously: S(k, v) = d_S(anchor k, v), T(k, w) = d_T(image of k, w).
-  Eigen::MatrixXd S(m, nvs), T(m, nvt);
-  for (size_t k = 0; k < m; ++k) {
-    S.row(k) = src_rows.row(anchor_src[k]);
-    T.row(k) = dst_rows.row(anchor_dst[k]);
-  }
   // 1. Each source vertex's signature anchors (nearest first) and its search limit.
   const int num_anchors = static_cast<int>(m);
   std::vector<int> signature(static_cast<size_t>(nvs) * na);  // na anchors per source vertex
@@ -128,6 +120,24 @@ inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixX
     }
   });
   return map;
+}
+
+/// \brief dense_map() from base-vertex rows and the matched pairs among them.
+/// \param src_rows   #Ns by #Vs geodesic distances from the source base vertices
+/// \param dst_rows   #Nt by #Vt geodesic distances from the target base vertices
+/// \param anchor_src #m source base indices (rows of src_rows) of the matched pairs
+/// \param anchor_dst #m target base indices (rows of dst_rows), anchor_src[k] <-> anchor_dst[k]
+inline VertexMap dense_map(const Eigen::MatrixXd& src_rows, const Eigen::MatrixXd& dst_rows,
+                           const std::vector<int>& anchor_src, const std::vector<int>& anchor_dst,
+                           double dst_radius, const DenseMapOptions& options = {}, int threads = 1) {
+  const size_t m = anchor_src.size();
+  if (m == 0 || anchor_dst.size() != m) throw InvalidInputError("dense_map: no matched anchors");
+  Eigen::MatrixXd S(m, src_rows.cols()), T(m, dst_rows.cols());
+  for (size_t k = 0; k < m; ++k) {
+    S.row(k) = src_rows.row(anchor_src[k]);
+    T.row(k) = dst_rows.row(anchor_dst[k]);
+  }
+  return dense_map(S, T, dst_radius, options, threads);
 }
 
 }  // namespace spectral_corr

@@ -204,7 +204,7 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   // 1. Even sampling on both shapes (side by side: they are independent).
   auto t0 = clock::now();
   say("sampling base vertices");
-  const std::pair<Sampling, Sampling> samples = detail::sample_both(src, src_solver, dst, dst_solver, o, out);
+  std::pair<Sampling, Sampling> samples = detail::sample_both(src, src_solver, dst, dst_solver, o, out);
   const Sampling &S = samples.first, &T = samples.second;
   out.timings.sampling = detail::seconds_since(t0);
 
@@ -276,6 +276,8 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   const double dst_radius = T.radius * E.scale;  // in source units
   MatchedAnchors anchors = matched_anchors(chosen.src, chosen.dst, S.base_vertices, S.distances, T.base_vertices,
                                            T.distances, E.scale);
+  samples.first.distances.resize(0, 0);  // every row still needed is in `anchors` now
+  samples.second.distances.resize(0, 0);
   anchors = refine_anchors(std::move(anchors), dst_solver, E.scale, dst_radius, o.refinement, threads, o.progress);
   out.base_src = anchors.src_vertex;
   out.base_dst = anchors.dst_vertex;
@@ -285,9 +287,7 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   // 7. Dense extension from the refined anchors.
   t0 = clock::now();
   say("dense map");
-  std::vector<int> all_anchors(anchors.src_vertex.size());
-  std::iota(all_anchors.begin(), all_anchors.end(), 0);
-  out.map = dense_map(anchors.src_rows, anchors.dst_rows, all_anchors, all_anchors, dst_radius, o.dense, threads);
+  out.map = dense_map(anchors.src_rows, anchors.dst_rows, dst_radius, o.dense, threads);
   out.timings.dense = detail::seconds_since(t0);
   out.timings.total = detail::seconds_since(t_start);
   return out;
