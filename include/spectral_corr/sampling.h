@@ -94,14 +94,19 @@ Sampling even_sampling(const Solver& solver, const SamplingOptions& options,
   int next = farthest(solver.distances_from(start));
   if (next < 0) next = start;
 
-  std::vector<Eigen::VectorXd> rows;
+  // Rows go straight into the result (one copy of #N x #V, not two): sized for the requested
+  // count, grown by doubling only in radius mode, trimmed at the end.
   Sampling out;
+  Eigen::Index filled = 0;
+  out.distances.resize(options.radius > 0 ? std::min<Eigen::Index>(max_count, 64) : max_count, nv);
   while (static_cast<int>(out.base_vertices.size()) < max_count) {
-    Eigen::VectorXd row = solver.distances_from(next);
+    const Eigen::VectorXd row = solver.distances_from(next);
     out.base_vertices.push_back(next);
     nearest = nearest.cwiseMin(row);
     // vertices in other components stay at +inf in `row`; `nearest` handles them through min
-    rows.push_back(std::move(row));
+    if (filled == out.distances.rows())
+      out.distances.conservativeResize(std::min<Eigen::Index>(2 * filled, max_count), Eigen::NoChange);
+    out.distances.row(filled++) = row.transpose();
     // farthest vertex from the current base set; unreachable (inf) vertices are skipped, the
     // caller restricts sampling to one component through `active`
     int cand = -1;
@@ -116,8 +121,7 @@ Sampling even_sampling(const Solver& solver, const SamplingOptions& options,
     if (options.radius > 0 && cand_d < options.radius) break;
     next = cand;
   }
-  out.distances.resize(rows.size(), nv);
-  for (size_t i = 0; i < rows.size(); ++i) out.distances.row(i) = rows[i].transpose();
+  if (filled < out.distances.rows()) out.distances.conservativeResize(filled, Eigen::NoChange);
   if (out.radius <= 0 && out.base_vertices.size() >= 2) {
     // every eligible vertex is a base vertex (covering radius 0): report the mean spacing instead,
     // the length scale later stages need
