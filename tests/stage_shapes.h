@@ -136,20 +136,11 @@ inline spectral_corr::BaseAssignment truth_assignment(const std::vector<int>& tr
 /// near-isometry. Vertex order = procedural::icosphere(s); its first 42 vertices (icosphere(1))
 /// form a mirror-symmetric base set for s >= 1.
 inline spectral_corr::Mesh symmetric_blob(int subdivisions) {
-  spectral_corr::Mesh m = spectral_corr::procedural::icosphere(subdivisions);
-  const Eigen::Vector3d dirs[4] = {Eigen::Vector3d(0.7, 0.5, 0.3).normalized(), Eigen::Vector3d(-0.7, 0.5, 0.3).normalized(),
-                                   Eigen::Vector3d(0, -0.4, 1).normalized(), Eigen::Vector3d(0, -1, -0.5).normalized()};
-  const double lengths[4] = {1.2, 1.2, 0.7, 1.5}, widths[4] = {0.45, 0.45, 0.55, 0.4};
-  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
-    const Eigen::Vector3d x = m.V.row(i).transpose();
-    double r = 1.0;
-    for (int l = 0; l < 4; ++l) {
-      const double angle = std::acos(std::max(-1.0, std::min(1.0, x.dot(dirs[l]))));
-      r += lengths[l] * std::exp(-std::pow(angle / widths[l], 2));
-    }
-    m.V.row(i) = (r * x).transpose();
-  }
-  return m;
+  using V3 = Eigen::Vector3d;
+  return spectral_corr::procedural::lobed_sphere(subdivisions, {{V3(0.7, 0.5, 0.3).normalized(), 1.2, 0.45},
+                                                                {V3(-0.7, 0.5, 0.3).normalized(), 1.2, 0.45},
+                                                                {V3(0, -0.4, 1).normalized(), 0.7, 0.55},
+                                                                {V3(0, -1, -0.5).normalized(), 1.5, 0.4}});
 }
 
 /// Per vertex, the vertex at its mirror position (x -> -x); -1 where there is none.

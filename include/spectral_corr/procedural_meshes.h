@@ -175,25 +175,37 @@ inline Mesh rigidly_moved_impl(const Mesh& mesh, const Eigen::Matrix3d& R) {
   return out;
 }
 
-/// \brief A sphere with four limb-like lobes of different lengths in asymmetric directions:
-/// no intrinsic symmetry, so the ground truth of a self-match is unique.
-/// #V = 10·4^s + 2 (2562 for s = 4). Vertex order = procedural::icosphere(s).
-inline Mesh lobed_blob(int subdivisions) {
+/// A lobe of lobed_sphere(): the radius grows by `length` · exp(-(angle / width)^2) at an angle
+/// (radians) from `direction`.
+struct Lobe {
+  Eigen::Vector3d direction;  ///< unit vector
+  double length, width;
+};
+
+/// \brief The unit icosphere(subdivisions) with lobes: vertex x moves to r(x) · x with
+/// r = 1 + the sum of the lobes' bumps. Vertex order = icosphere(subdivisions).
+inline Mesh lobed_sphere(int subdivisions, const std::vector<Lobe>& lobes) {
   Mesh m = icosphere(subdivisions);
-  const Eigen::Vector3d dirs[4] = {Eigen::Vector3d(1, 0.1, 0).normalized(), Eigen::Vector3d(-0.3, 1, 0.2).normalized(),
-                                   Eigen::Vector3d(-0.5, -0.6, 0.7).normalized(),
-                                   Eigen::Vector3d(0.2, -0.3, -1).normalized()};
-  const double lengths[4] = {1.6, 1.1, 0.8, 1.3}, widths[4] = {0.45, 0.5, 0.55, 0.4};
   for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
     const Eigen::Vector3d x = m.V.row(i).transpose();
     double r = 1.0;
-    for (int l = 0; l < 4; ++l) {
-      const double angle = std::acos(std::max(-1.0, std::min(1.0, x.dot(dirs[l]))));
-      r += lengths[l] * std::exp(-std::pow(angle / widths[l], 2));
+    for (const Lobe& lobe : lobes) {
+      const double angle = std::acos(std::max(-1.0, std::min(1.0, x.dot(lobe.direction))));
+      r += lobe.length * std::exp(-std::pow(angle / lobe.width, 2));
     }
     m.V.row(i) = (r * x).transpose();
   }
   return m;
+}
+
+/// \brief A sphere with four limb-like lobes of different lengths in asymmetric directions:
+/// no intrinsic symmetry, so the ground truth of a self-match is unique.
+/// #V = 10·4^s + 2 (2562 for s = 4). Vertex order = procedural::icosphere(s).
+inline Mesh lobed_blob(int subdivisions) {
+  return lobed_sphere(subdivisions, {{Eigen::Vector3d(1, 0.1, 0).normalized(), 1.6, 0.45},
+                                     {Eigen::Vector3d(-0.3, 1, 0.2).normalized(), 1.1, 0.5},
+                                     {Eigen::Vector3d(-0.5, -0.6, 0.7).normalized(), 0.8, 0.55},
+                                     {Eigen::Vector3d(0.2, -0.3, -1).normalized(), 1.3, 0.4}});
 }
 
 /// \brief The bundled default pair's shape: lobed_blob with its two longest lobes bent at a
