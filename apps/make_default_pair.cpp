@@ -1,6 +1,6 @@
-// Generates the bundled default pair: one articulated lobed blob in two poses, same connectivity,
-// so the ground truth is the identity on vertex indices.
-//   make_default_pair OUT_DIR   -> OUT_DIR/blob_pose_a.off, OUT_DIR/blob_pose_b.off
+// Generates the bundled default pair: one asymmetric four-legged creature in two poses (tail and
+// two legs bent), same connectivity, so the ground truth is the identity on vertex indices.
+//   make_default_pair OUT_DIR   -> OUT_DIR/creature_a.off, OUT_DIR/creature_b.off
 #include <spectral_corr/mesh_io.h>
 #include <spectral_corr/procedural_meshes.h>
 
@@ -15,12 +15,12 @@ int main(int argc, char** argv) {
   const std::string dir = argv[1];
   namespace p = spectral_corr::procedural;
   try {
-    // 2562 vertices: matched in about a second.
-    const auto a = p::articulated_blob(4, 0.2, -0.1);
-    const auto b = p::articulated_blob(4, -0.9, 0.8);
-    spectral_corr::write_mesh(dir + "/blob_pose_a.off", a);
-    spectral_corr::write_mesh(dir + "/blob_pose_b.off", b);
-    std::cout << "wrote " << dir << "/blob_pose_a.off and blob_pose_b.off (" << a.num_vertices() << " vertices)\n";
+    // 2562 vertices: matched in about two seconds.
+    const auto a = p::creature(4, 0.3, -0.2, 0.2);
+    const auto b = p::creature(4, -0.7, 0.6, -0.5);
+    spectral_corr::write_mesh(dir + "/creature_a.off", a);
+    spectral_corr::write_mesh(dir + "/creature_b.off", b);
+    std::cout << "wrote " << dir << "/creature_a.off and creature_b.off (" << a.num_vertices() << " vertices)\n";
   } catch (const std::exception& e) {
     std::cerr << "make_default_pair: " << e.what() << "\n";
     return 1;

@@ -109,3 +109,20 @@ TEST_CASE("TOSCA 5k regression pairs: correct, not flipped, accurate", "[pipelin
     CHECK(ev.mean < 0.06);
   }
 }
+
+TEST_CASE("the bundled default pair is the generated creature, and its map is accurate", "[pipeline][demo]") {
+  const Mesh a = read_mesh(std::string(SC_SOURCE_DIR) + "/data/creature_a.off");
+  const Mesh b = read_mesh(std::string(SC_SOURCE_DIR) + "/data/creature_b.off");
+  // data/ holds exactly what make_default_pair generates (apps/make_default_pair.cpp)
+  const Mesh ga = procedural::creature(4, 0.3, -0.2, 0.2), gb = procedural::creature(4, -0.7, 0.6, -0.5);
+  REQUIRE(a.F == ga.F);
+  CHECK((a.V - ga.V).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK((b.V - gb.V).cwiseAbs().maxCoeff() < 1e-12);
+  PipelineOptions o;  // the demo's defaults
+  o.threads = 2;
+  const MatchResult r = match(a, b, o);
+  const double err = mean_identity_error(b, r.map);
+  INFO("mean geodesic error " << err);
+  CHECK(err < 0.03);  // the demo promises an accurate map (0.008 at the time of writing)
+  CHECK(r.warnings.empty());
+}

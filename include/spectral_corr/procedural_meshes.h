@@ -208,8 +208,9 @@ inline Mesh lobed_blob(int subdivisions) {
                                      {Eigen::Vector3d(0.2, -0.3, -1).normalized(), 1.3, 0.4}});
 }
 
-/// \brief The bundled default pair's shape: lobed_blob with its two longest lobes bent at a
-/// joint by the given angles (radians), a near-isometric change of pose.
+/// \brief lobed_blob with its two longest lobes bent at a joint by the given angles (radians), a
+/// near-isometric change of pose (the tests' articulated shape; nearly symmetric lobes, so a
+/// harder case than creature()).
 inline Mesh articulated_blob(int subdivisions, double angle1, double angle2) {
   Mesh m = lobed_blob(subdivisions);
   const Eigen::Vector3d lobe_dirs[2] = {Eigen::Vector3d(1, 0.1, 0).normalized(), Eigen::Vector3d(0.2, -0.3, -1).normalized()};
@@ -219,6 +220,36 @@ inline Mesh articulated_blob(int subdivisions, double angle1, double angle2) {
     const Eigen::Matrix3d R = Eigen::Quaterniond::FromTwoVectors(lobe_dirs[l], Eigen::Vector3d::UnitX()).toRotationMatrix();
     Mesh local = rigidly_moved_impl(m, R);
     local = bend(local, 1.55, 0.25, angles[l]);
+    m = rigidly_moved_impl(local, R.transpose());
+  }
+  return m;
+}
+
+/// The lobes of creature(): a head, a long tail and four legs of unequal lengths, none mirrored
+/// by another, so the shape has no intrinsic symmetry.
+inline std::vector<Lobe> creature_lobes() {
+  using V3 = Eigen::Vector3d;
+  return {{V3(1, 0, 0.3).normalized(), 0.9, 0.5},      // head
+          {V3(-1, 0.1, 0.2).normalized(), 1.8, 0.25},  // tail
+          {V3(0.5, 0.6, -1).normalized(), 1.4, 0.3},   // legs
+          {V3(0.5, -0.6, -1).normalized(), 1.1, 0.3},
+          {V3(-0.5, 0.6, -1).normalized(), 1.3, 0.3},
+          {V3(-0.5, -0.7, -1).normalized(), 0.8, 0.35}};
+}
+
+/// \brief The bundled default pair's shape: an asymmetric four-legged creature (creature_lobes on
+/// icosphere(subdivisions)) whose tail and two front legs are bent at a joint by the given angles
+/// (radians): a near-isometric change of pose. Vertex order = icosphere(subdivisions).
+inline Mesh creature(int subdivisions, double tail_angle, double leg1_angle, double leg2_angle) {
+  const std::vector<Lobe> lobes = creature_lobes();
+  Mesh m = lobed_sphere(subdivisions, lobes);
+  const double angles[3] = {tail_angle, leg1_angle, leg2_angle};
+  for (int l = 0; l < 3; ++l) {
+    const Lobe& lobe = lobes[l + 1];
+    // frame whose x axis is the lobe: bend() works along x; the joint halfway along the lobe
+    const Eigen::Matrix3d R = Eigen::Quaterniond::FromTwoVectors(lobe.direction, Eigen::Vector3d::UnitX()).toRotationMatrix();
+    Mesh local = rigidly_moved_impl(m, R);
+    local = bend(local, 1.0 + 0.5 * lobe.length, 0.25, angles[l]);
     m = rigidly_moved_impl(local, R.transpose());
   }
   return m;
