@@ -22,8 +22,7 @@ Mesh points(const Eigen::MatrixXd& V) {
 }  // namespace
 
 TEST_CASE("position colors: known values on a grid, a flat axis gives its lowest color", "[visualization]") {
-  // 5 by 3 vertices over [0, 4] x [0, 2], z = 0: u_x = i/4 and u_y = j/2 hit the band's zeros, so
-  // each channel is 0.15 + 0.7 u exactly
+  // 5 by 3 vertices over [0, 4] x [0, 2], z = 0: u_x = i/4 and u_y = j/2, each channel 0.15 + 0.7 u
   const Mesh g = procedural::grid(5, 3, 4.0, 2.0);
   const Eigen::MatrixXd C = position_colors(g);
   REQUIRE(C.rows() == g.num_vertices());
@@ -53,6 +52,14 @@ TEST_CASE("position colors: in [0, 1], finite, and independent of position and s
     CHECK(C(lo, c) == Approx(0.15).margin(1e-6));
     CHECK(C(hi, c) == Approx(0.85).margin(1e-6));
   }
+  // smooth: along every edge each channel changes by at most 0.7 |dx_c| / extent_c (no bands)
+  const Eigen::RowVector3d ext = m.V.colwise().maxCoeff() - m.V.colwise().minCoeff();
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = m.F(f, k), b = m.F(f, (k + 1) % 3);
+      for (int c = 0; c < 3; ++c)
+        CHECK(std::abs(C(a, c) - C(b, c)) <= 0.7 * std::abs(m.V(a, c) - m.V(b, c)) / ext(c) + 1e-12);
+    }
   Mesh moved = m;
   moved.V = (m.V * 250.0).rowwise() + Eigen::RowVector3d(-3, 7, 1e3);
   CHECK((position_colors(moved) - C).cwiseAbs().maxCoeff() < 1e-9);

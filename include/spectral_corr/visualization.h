@@ -11,9 +11,10 @@
 
 namespace spectral_corr {
 
-/// \brief A smooth, position-based coloring: RGB from the vertex position normalized to the
-/// bounding box, slightly banded so local sliding is visible.
-/// \return #V by 3 RGB in [0, 1]
+/// \brief A smooth, position-based coloring: RGB = 0.15 + 0.7 · (vertex position normalized to
+/// the bounding box). Smooth, so a correct map looks like the source at a glance and a flipped
+/// one shows its swapped side (an earlier banded version looked like noise at page size).
+/// \return #V by 3 RGB in [0.15, 0.85]
 inline Eigen::MatrixXd position_colors(const Mesh& mesh) {
   const Eigen::RowVector3d lo = mesh.V.colwise().minCoeff(), hi = mesh.V.colwise().maxCoeff();
   const Eigen::RowVector3d ext = (hi - lo).cwiseMax(1e-12);
@@ -21,7 +22,7 @@ inline Eigen::MatrixXd position_colors(const Mesh& mesh) {
   for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
     for (int c = 0; c < 3; ++c) {
       const double u = (mesh.V(i, c) - lo(c)) / ext(c);
-      C(i, c) = 0.15 + 0.7 * u + 0.15 * std::sin(6.2831853 * 4 * u);
+      C(i, c) = 0.15 + 0.7 * u;
     }
   return C.cwiseMax(0.0).cwiseMin(1.0);
 }
