@@ -68,6 +68,9 @@ using VertexIndex = SurfaceMesh::Vertex_index;
 using DistanceMap = SurfaceMesh::Property_map<VertexIndex, double>;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+/// Above this many vertices in a component, a heat row that underflows is an error, not an exact
+/// re-solve (CGAL's exact method needs memory far beyond the machine there; bug 6).
+constexpr size_t kMaxExactFallbackVertices = 100000;
 
 /// One connected component with faces, in local indices and normalized coordinates.
 struct Component {
@@ -384,7 +387,13 @@ struct GeodesicSolver::Impl {
       if (method == GeodesicMethod::Exact) throw SolverError(msg.str());
       // The heat method fails when the heat kernel underflows to 0 far from the source (about
       // 700+ edges away: long thin shapes, very fine meshes); it then returns NaN/DBL_MAX. The
-      // scale is already normalized, so recover with the exact method for this source.
+      // scale is already normalized, so recover with the exact method for this source, unless
+      // the component is so fine that the exact method's memory has no practical bound (a 210k
+      // vertex mesh grew past 24 GB: docs/robustness.md, bug 6): then a clear error instead.
+      if (comp.global_vertex.size() > kMaxExactFallbackVertices)
+        throw SolverError(msg.str() + "; the exact fallback is not attempted on a component of more than " +
+                          std::to_string(kMaxExactFallbackVertices) +
+                          " vertices (its memory grows without bound there): use a coarser mesh");
       ++num_fallbacks;
       size_t bad_exact = 0;
       if (!solve_checked(*fallback_pools[static_cast<size_t>(c)], comp, local_source, local, bad_exact))
