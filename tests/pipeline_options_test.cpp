@@ -62,48 +62,45 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
 /// Names of the result-affecting fields in which a and b differ.
 std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineOptions& b) {
   std::set<std::string> out;
-  auto cmp = [&](const char* name, bool same) {
-    if (!same) out.insert(name);
-  };
-  cmp("geodesics", a.geodesics == b.geodesics);
-  cmp("num_samples", a.num_samples == b.num_samples);
-  cmp("radius_factor", a.radius_factor == b.radius_factor);
-  cmp("seed", a.seed == b.seed);
-  cmp("alignment.normalize_scale", a.alignment.normalize_scale == b.alignment.normalize_scale);
-  cmp("alignment.test_axis_orders", a.alignment.test_axis_orders == b.alignment.test_axis_orders);
-  cmp("geodesic_scale", a.geodesic_scale == b.geodesic_scale);
-  cmp("hypotheses", a.hypotheses == b.hypotheses);
-  cmp("candidates.k", a.candidates.k == b.candidates.k);
-  cmp("affinity.c_factor", a.affinity.c_factor == b.affinity.c_factor);
-  cmp("affinity.neighbourhood_factor", a.affinity.neighbourhood_factor == b.affinity.neighbourhood_factor);
-  cmp("affinity.relative_tolerance", a.affinity.relative_tolerance == b.affinity.relative_tolerance);
-  cmp("affinity.diagonal", a.affinity.diagonal == b.affinity.diagonal);
-  cmp("solve.eigen.max_iterations", a.solve.eigen.max_iterations == b.solve.eigen.max_iterations);
-  cmp("solve.eigen.tolerance", a.solve.eigen.tolerance == b.solve.eigen.tolerance);
-  cmp("solve.eigen.subspace_size", a.solve.eigen.subspace_size == b.solve.eigen.subspace_size);
-  cmp("solve.eigen.dense_below", a.solve.eigen.dense_below == b.solve.eigen.dense_below);
-  cmp("solve.assignment.min_relative_score",
-      a.solve.assignment.min_relative_score == b.solve.assignment.min_relative_score);
-  cmp("solve.orientation.neighbours", a.solve.orientation.neighbours == b.solve.orientation.neighbours);
-  cmp("solve.orientation.skip", a.solve.orientation.skip == b.solve.orientation.skip);
-  cmp("reassignment.rounds", a.reassignment.rounds == b.reassignment.rounds);
-  cmp("reassignment.orientation_rounds", a.reassignment.orientation_rounds == b.reassignment.orientation_rounds);
-  cmp("reassignment.orientation_consistency_factor",
-      a.reassignment.orientation_consistency_factor == b.reassignment.orientation_consistency_factor);
-  cmp("symmetry.max_self_maps", a.symmetry.max_self_maps == b.symmetry.max_self_maps);
-  cmp("symmetry.self_alignments", a.symmetry.self_alignments == b.symmetry.self_alignments);
-  cmp("symmetry.min_mean_displacement", a.symmetry.min_mean_displacement == b.symmetry.min_mean_displacement);
-  cmp("symmetry.min_seeds", a.symmetry.min_seeds == b.symmetry.min_seeds);
-  cmp("selection.prefer_orientation_preserving",
-      a.selection.prefer_orientation_preserving == b.selection.prefer_orientation_preserving);
-  cmp("selection.consistency_factor", a.selection.consistency_factor == b.selection.consistency_factor);
-  cmp("refinement.iterations", a.refinement.iterations == b.refinement.iterations);
-  cmp("refinement.neighbours", a.refinement.neighbours == b.refinement.neighbours);
-  cmp("refinement.inverse_distance_weights",
-      a.refinement.inverse_distance_weights == b.refinement.inverse_distance_weights);
-  cmp("refinement.search_factor", a.refinement.search_factor == b.refinement.search_factor);
-  cmp("dense.num_anchors", a.dense.num_anchors == b.dense.num_anchors);
-  cmp("dense.slack_factor", a.dense.slack_factor == b.dense.slack_factor);
+  // each field written once: its path is its name in the change list above
+#define SC_COMPARE(field) \
+  if (!(a.field == b.field)) out.insert(#field)
+  SC_COMPARE(geodesics);
+  SC_COMPARE(num_samples);
+  SC_COMPARE(radius_factor);
+  SC_COMPARE(seed);
+  SC_COMPARE(alignment.normalize_scale);
+  SC_COMPARE(alignment.test_axis_orders);
+  SC_COMPARE(geodesic_scale);
+  SC_COMPARE(hypotheses);
+  SC_COMPARE(candidates.k);
+  SC_COMPARE(affinity.c_factor);
+  SC_COMPARE(affinity.neighbourhood_factor);
+  SC_COMPARE(affinity.relative_tolerance);
+  SC_COMPARE(affinity.diagonal);
+  SC_COMPARE(solve.eigen.max_iterations);
+  SC_COMPARE(solve.eigen.tolerance);
+  SC_COMPARE(solve.eigen.subspace_size);
+  SC_COMPARE(solve.eigen.dense_below);
+  SC_COMPARE(solve.assignment.min_relative_score);
+  SC_COMPARE(solve.orientation.neighbours);
+  SC_COMPARE(solve.orientation.skip);
+  SC_COMPARE(reassignment.rounds);
+  SC_COMPARE(reassignment.orientation_rounds);
+  SC_COMPARE(reassignment.orientation_consistency_factor);
+  SC_COMPARE(symmetry.max_self_maps);
+  SC_COMPARE(symmetry.self_alignments);
+  SC_COMPARE(symmetry.min_mean_displacement);
+  SC_COMPARE(symmetry.min_seeds);
+  SC_COMPARE(selection.prefer_orientation_preserving);
+  SC_COMPARE(selection.consistency_factor);
+  SC_COMPARE(refinement.iterations);
+  SC_COMPARE(refinement.neighbours);
+  SC_COMPARE(refinement.inverse_distance_weights);
+  SC_COMPARE(refinement.search_factor);
+  SC_COMPARE(dense.num_anchors);
+  SC_COMPARE(dense.slack_factor);
+#undef SC_COMPARE
   return out;
 }
 }  // namespace

@@ -9,13 +9,14 @@ using sc_test::Copy;
 using sc_test::OwnedShape;
 
 namespace {
-// An asymmetric shape (162 vertices), 30 base vertices, and a rigidly moved, permuted copy.
+// The shared small blob (sc_test::small_blob) and a rigidly moved, permuted copy of it.
 struct Fixture {
   double radius = 0;
   OwnedShape a;
   Copy b;
   AffinityParameters params;
-  Fixture() : a(sc_test::sampled_shape(procedural::lobed_blob(2), 30, &radius)), b(sc_test::isometric_copy(a, 4)) {
+  Fixture()
+      : radius(sc_test::small_blob().radius), a(sc_test::small_blob().shape), b(sc_test::isometric_copy(a, 4)) {
     params = resolve_affinity(AffinityOptions{}, radius);
   }
 };

@@ -56,6 +56,18 @@ inline OwnedShape sampled_shape(const spectral_corr::Mesh& mesh, int n, double* 
 }
 
 /// A copy of a shape and, per source base index i, the target base index of the same point.
+/// The stage tests' shared asymmetric shape: lobed_blob(2) (162 vertices) with 30 base
+/// vertices and exact geodesics, built once.
+struct SmallBlob {
+  double radius = 0;  ///< sampling radius
+  OwnedShape shape;
+  SmallBlob() : shape(sampled_shape(spectral_corr::procedural::lobed_blob(2), 30, &radius)) {}
+};
+inline const SmallBlob& small_blob() {
+  static const SmallBlob blob;
+  return blob;
+}
+
 struct Copy {
   OwnedShape shape;
   std::vector<int> truth;  ///< #N: source base index -> target base index
