@@ -87,6 +87,13 @@ void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
       ->check(CLI::Range(3, 1000))->capture_default_str();
   app.add_flag_callback("--refine-unweighted", [&o] { o.refinement.inverse_distance_weights = false; },
                         "equal voter weights in the refinement");
+  app.add_option("--zoomout", o.zoomout.final_size,
+                 "spectral refinement: final Laplace-Beltrami basis size of ZoomOut (0 = off)")
+      ->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option("--zoomout-start", o.zoomout.initial_size, "spectral refinement: first basis size")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option("--zoomout-step", o.zoomout.step, "spectral refinement: basis growth per iteration")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--dense-anchors", o.dense.num_anchors, "nearest anchors in each vertex's geodesic signature")
       ->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--orient-neighbours", o.solve.orientation.neighbours, "anchors forming triangles in the orientation vote")
@@ -136,7 +143,8 @@ std::string verbose_report(const sc::MatchResult& r) {
   const auto& t = r.timings;
   s << "time (s): geodesic setup " << fixed(t.geodesic_setup) << ", sampling " << fixed(t.sampling) << ", MDS+align "
     << fixed(t.embedding) << ", assignment " << fixed(t.assignment) << ", refinement " << fixed(t.refinement)
-    << ", dense " << fixed(t.dense) << ", total " << fixed(t.total);
+    << ", dense " << fixed(t.dense) << ", spectral refinement " << fixed(t.spectral_refinement) << ", total "
+    << fixed(t.total);
   return s.str();
 }
 

@@ -20,14 +20,14 @@ struct KnnIndex::Impl {
   Eigen::MatrixXd points;                                  // column-major copy for the scan
 };
 
-KnnIndex::KnnIndex(const Eigen::MatrixXd& points) : impl_(std::make_unique<Impl>()) {
+KnnIndex::KnnIndex(const Eigen::MatrixXd& points, const KnnIndexOptions& options) : impl_(std::make_unique<Impl>()) {
   if (points.rows() == 0 || points.cols() == 0)
     throw InvalidInputError("KnnIndex: empty point set (" + std::to_string(points.rows()) + " by " +
                             std::to_string(points.cols()) + ")");
   if (!points.allFinite()) throw InvalidInputError("KnnIndex: point set has non-finite coordinates");
   impl_->rows = points.rows();
   impl_->cols = points.cols();
-  if (points.cols() <= 8) {
+  if (points.cols() <= options.max_tree_dimension) {
     impl_->storage.resize(static_cast<size_t>(points.size()));
     Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
         impl_->storage.data(), points.rows(), points.cols()) = points;

@@ -46,6 +46,8 @@ std::string describe_options(const PipelineOptions& o) {
          (o.refinement.inverse_distance_weights ? "" : " refine_unweighted") +
          " refine_search=" + num(o.refinement.search_factor) +
          " dense_anchors=" + std::to_string(o.dense.num_anchors) + " dense_slack=" + num(o.dense.slack_factor) +
+         " zoomout=" + std::to_string(o.zoomout.initial_size) + ":" + std::to_string(o.zoomout.step) + ":" +
+         std::to_string(o.zoomout.final_size) +
          " orient=" + std::to_string(o.solve.orientation.neighbours) + "/" + std::to_string(o.solve.orientation.skip) +
          " seed=" + std::to_string(o.seed);
 }

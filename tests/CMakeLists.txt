@@ -51,6 +51,8 @@ sc_add_test(selection_test)
 sc_add_test(embedding_test)
 sc_add_test(reassignment_test)
 sc_add_test(symmetry_test)
+sc_add_test(laplace_basis_test)
+sc_add_test(zoomout_test)
 
 # find_package(spectral_corr) from an outside project against the installed tree
 add_test(NAME consumer_find_package

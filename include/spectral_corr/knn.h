@@ -14,15 +14,24 @@ struct KnnResult {
   Eigen::MatrixXd squared_dist;  ///< #Q by k squared Euclidean distances
 };
 
+/// Options of KnnIndex.
+struct KnnIndexOptions {
+  /// Exact kd-tree search up to this dimension, a linear scan above. The scan is faster for
+  /// scattered points in high dimension; a kd-tree stays fast for any d when the points lie
+  /// near a low-dimensional manifold (a spectral embedding of a surface: zoomout.h).
+  int max_tree_dimension = 8;
+};
+
 /// \brief A search structure over a fixed point set (#P by d), built once, queried many times.
 ///
-/// Exact search: a single kd-tree for d <= 8, a linear scan (vectorized) above that.
+/// Exact search: a single kd-tree for d <= options.max_tree_dimension, a linear scan
+/// (vectorized) above that.
 /// Ties are broken by the smaller point index, so results are deterministic.
 class KnnIndex {
  public:
   /// \param points #P by d, copied
   /// \throw InvalidInputError for an empty point set or non-finite coordinates
-  explicit KnnIndex(const Eigen::MatrixXd& points);
+  explicit KnnIndex(const Eigen::MatrixXd& points, const KnnIndexOptions& options = {});
   ~KnnIndex();
   KnnIndex(KnnIndex&&) noexcept;
   KnnIndex& operator=(KnnIndex&&) noexcept;

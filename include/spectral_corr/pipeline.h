@@ -25,6 +25,7 @@
 #include <spectral_corr/spectral_solve.h>
 #include <spectral_corr/symmetry.h>
 #include <spectral_corr/types.h>
+#include <spectral_corr/zoomout.h>
 
 #include <chrono>
 #include <cmath>
@@ -58,13 +59,14 @@ struct PipelineOptions {
   SelectionOptions selection;        ///< the final choice
   RefinementOptions refinement;
   DenseMapOptions dense;
+  ZoomOutOptions zoomout;  ///< spectral refinement of the dense map (final_size 0 = off)
   int threads = 0;  ///< worker threads for every stage (0 = hardware concurrency); results do not depend on it
   ProgressFn progress;  ///< called with a short line at the start of each stage; may be empty
 };
 
 /// The paper's method (Pan & Shapiro) on top of \p base: one alignment hypothesis, the paper's
 /// global affinity and area scale, no reassignment, symmetry composition, orientation preference
-/// or anchor refinement. The CLI's --paper.
+/// anchor refinement or spectral refinement. The CLI's --paper.
 inline PipelineOptions paper_options(PipelineOptions base = {}) {
   base.affinity.neighbourhood_factor = 0.0;
   base.geodesic_scale = false;
@@ -74,6 +76,7 @@ inline PipelineOptions paper_options(PipelineOptions base = {}) {
   base.symmetry.max_self_maps = 0;
   base.selection.prefer_orientation_preserving = false;
   base.refinement.iterations = 0;
+  base.zoomout.final_size = 0;
   return base;
 }
 
@@ -83,7 +86,8 @@ std::string describe_options(const PipelineOptions& options);
 
 /// Per-stage wall time in seconds.
 struct StageTimings {
-  double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, refinement = 0, dense = 0, total = 0;
+  double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, refinement = 0, dense = 0,
+         spectral_refinement = 0, total = 0;
 };
 
 /// What was tried for one hypothesis, and the final solution it led to.
@@ -179,6 +183,21 @@ std::pair<Sampling, Sampling> sample_both(const Mesh& src, const Solver& src_sol
     throw InvalidInputError("match: fewer than 4 base vertices (source " + std::to_string(out.num_src_samples) +
                             ", target " + std::to_string(out.num_dst_samples) + "): mesh too small");
   return {std::move(S), std::move(T)};
+}
+
+/// \brief The dense map refined by ZoomOut in the Laplace–Beltrami bases of both shapes'
+/// largest components (computed side by side).
+inline VertexMap spectral_refinement(const Mesh& src, const Mesh& dst, const VertexMap& map,
+                                     const PipelineOptions& o, int threads) {
+  LaplaceBasisOptions basis_options;
+  basis_options.size = o.zoomout.final_size;
+  std::vector<std::string> src_warnings, dst_warnings;  // already reported by the sampling stage
+  LaplaceBasis src_basis, dst_basis;
+  parallel_invoke(
+      threads >= 2,
+      [&] { src_basis = laplace_basis(cotan_laplacian(src, largest_component_mask(src, "", src_warnings)), basis_options); },
+      [&] { dst_basis = laplace_basis(cotan_laplacian(dst, largest_component_mask(dst, "", dst_warnings)), basis_options); });
+  return zoomout(src_basis, dst_basis, map, o.zoomout, threads).map;
 }
 
 }  // namespace detail
@@ -289,6 +308,14 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   say("dense map");
   out.map = dense_map(anchors.src_rows, anchors.dst_rows, dst_radius, o.dense, threads);
   out.timings.dense = detail::seconds_since(t0);
+
+  // 8. Spectral refinement of the dense map (zoomout.h).
+  if (o.zoomout.final_size > 0) {
+    t0 = clock::now();
+    say("spectral refinement (ZoomOut)");
+    out.map = detail::spectral_refinement(src, dst, out.map, o, threads);
+    out.timings.spectral_refinement = detail::seconds_since(t0);
+  }
   out.timings.total = detail::seconds_since(t_start);
   return out;
 }
