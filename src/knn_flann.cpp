@@ -18,6 +18,7 @@ struct KnnIndex::Impl {
   Eigen::Index rows = 0, cols = 0;
   std::unique_ptr<flann::Index<flann::L2<double>>> tree;  // null: linear scan
   Eigen::MatrixXd points;                                  // column-major copy for the scan
+  float approximation = 0;                                 // FLANN's eps
 };
 
 KnnIndex::KnnIndex(const Eigen::MatrixXd& points, const KnnIndexOptions& options) : impl_(std::make_unique<Impl>()) {
@@ -25,8 +26,11 @@ KnnIndex::KnnIndex(const Eigen::MatrixXd& points, const KnnIndexOptions& options
     throw InvalidInputError("KnnIndex: empty point set (" + std::to_string(points.rows()) + " by " +
                             std::to_string(points.cols()) + ")");
   if (!points.allFinite()) throw InvalidInputError("KnnIndex: point set has non-finite coordinates");
+  if (!(options.approximation >= 0))
+    throw InvalidInputError("KnnIndex: approximation must be >= 0, got " + std::to_string(options.approximation));
   impl_->rows = points.rows();
   impl_->cols = points.cols();
+  impl_->approximation = static_cast<float>(options.approximation);
   if (points.cols() <= options.max_tree_dimension) {
     impl_->storage.resize(static_cast<size_t>(points.size()));
     Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
@@ -86,7 +90,7 @@ KnnResult KnnIndex::query(const Eigen::MatrixXd& queries, int k, int threads) co
     flann::Matrix<double> qm(q.data(), static_cast<size_t>(nq), static_cast<size_t>(queries.cols()));
     flann::Matrix<int> im(idx.data(), static_cast<size_t>(nq), static_cast<size_t>(k));
     flann::Matrix<double> dm(dist.data(), static_cast<size_t>(nq), static_cast<size_t>(k));
-    flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED);
+    flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, impl_->approximation);
     params.cores = threads;
     params.sorted = true;
     impl_->tree->knnSearch(qm, im, dm, static_cast<size_t>(k), params);

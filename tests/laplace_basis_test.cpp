@@ -17,11 +17,11 @@ TEST_CASE("cotan_laplacian: rows sum to zero, mass sums to the area, a mask keep
   const Mesh g = procedural::grid(11, 6, 2.0, 1.0);
   const CotanLaplacian L = cotan_laplacian(g, all_vertices(g));
   REQUIRE(L.stiffness.rows() == g.num_vertices());
-  CHECK(L.mass.sum() == Approx(2.0).epsilon(1e-12));
+  CHECK(L.mass.sum() * L.length_unit * L.length_unit == Approx(2.0).epsilon(1e-12));
   const Eigen::VectorXd row_sums = L.stiffness * Eigen::VectorXd::Ones(g.num_vertices());
   CHECK(row_sums.cwiseAbs().maxCoeff() < 1e-12);
   // a linear function is harmonic: W x vanishes at interior vertices of a flat grid
-  const Eigen::VectorXd Wx = L.stiffness * g.V.col(0);
+  const Eigen::VectorXd Wx = L.stiffness * g.V.col(0);  // W is scale-invariant
   for (Eigen::Index v = 0; v < g.num_vertices(); ++v) {
     const double x = g.V(v, 0), y = g.V(v, 1);
     if (x > 1e-9 && x < 2 - 1e-9 && y > 1e-9 && y < 1 - 1e-9) CHECK(std::abs(Wx(v)) < 1e-12);
@@ -48,7 +48,9 @@ TEST_CASE("cotan_laplacian: a kept vertex in no kept face is an error") {
 }
 
 TEST_CASE("laplace_basis: the unit sphere's spectrum, M-orthonormal eigenfunctions, small residuals") {
-  const Mesh sphere = procedural::icosphere(4);  // 2562 vertices on the unit sphere
+  // 2562 vertices on the unit sphere, scaled to 1e-120: lengths are normalized inside
+  Mesh sphere = procedural::icosphere(4);
+  sphere.V *= 1e-120;
   const CotanLaplacian L = cotan_laplacian(sphere, all_vertices(sphere));
   LaplaceBasisOptions options;
   options.size = 25;  // l = 0..4: 1 + 3 + 5 + 7 + 9
@@ -58,7 +60,9 @@ TEST_CASE("laplace_basis: the unit sphere's spectrum, M-orthonormal eigenfunctio
   for (int l = 0; l <= 4; ++l)
     for (int m = 0; m < 2 * l + 1; ++m, ++j) {
       INFO("eigenvalue " << j << " (l = " << l << ")");
-      CHECK(B.values(j) == Approx(l * (l + 1)).margin(0.02 * l * (l + 1) + 1e-9));
+      // eigenvalues in units of length_unit^-2 (the sphere's radius, 1e-120)
+      const double value = B.values(j) / (L.length_unit * L.length_unit) * 1e-240;
+      CHECK(value == Approx(l * (l + 1)).margin(0.02 * l * (l + 1) + 1e-9));
     }
   for (Eigen::Index i = 1; i < B.values.size(); ++i) CHECK(B.values(i) >= B.values(i - 1));
   const Eigen::MatrixXd gram = B.functions.transpose() * B.mass.asDiagonal() * B.functions;

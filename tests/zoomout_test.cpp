@@ -78,9 +78,30 @@ TEST_CASE("zoomout: a rotated copy keeps the identity, and the functional map is
   CHECK((C.cwiseAbs() - Eigen::MatrixXd::Identity(30, 30)).topLeftCorner(8, 8).cwiseAbs().maxCoeff() < 1e-6);
 }
 
-TEST_CASE("zoomout: vertices outside the source basis keep their seed; no usable seed is an error") {
+TEST_CASE("zoomout: no usable seed is an error") {
   const Mesh m = procedural::lobed_blob(2);
   const LaplaceBasis b = basis_of(m, 20);
   VertexMap none = VertexMap::Constant(m.num_vertices(), -1);
   CHECK_THROWS_AS(zoomout(b, b, none), InvalidInputError);
+}
+
+TEST_CASE("zoomout: the refined map fits its functional map better than the seed, or the seed is kept") {
+  const Mesh src = procedural::articulated_blob(3, 0.0, 0.0), dst = procedural::articulated_blob(3, 0.7, -0.5);
+  const LaplaceBasis bs = basis_of(src, 30), bt = basis_of(dst, 30);
+  ZoomOutOptions options;
+  options.final_size = 30;
+  const ZoomOutResult r = zoomout(bs, bt, perturbed_identity(dst, 12, 4), options);
+  CHECK_FALSE(r.rejected);
+  CHECK(r.residual < r.seed_residual);
+  // the true map is (nearly) a functional map: its residual is far below a random map's
+  VertexMap identity(src.num_vertices()), scrambled(src.num_vertices());
+  std::mt19937 rng(2);
+  for (Eigen::Index v = 0; v < identity.size(); ++v) {
+    identity(v) = static_cast<int>(v);
+    scrambled(v) = static_cast<int>(rng() % dst.num_vertices());
+  }
+  CHECK(spectral_residual(bs, bt, identity, 30) < 0.1 * spectral_residual(bs, bt, scrambled, 30));
+  // a seed already at the optimum is kept as it is (rejected or not, the map is the seed's)
+  options.initial_size = 30;
+  CHECK(zoomout(bs, bt, identity, options).map == identity);
 }

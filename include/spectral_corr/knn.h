@@ -1,6 +1,6 @@
 #pragma once
 /// \file knn.h
-/// \brief Exact k-nearest-neighbour queries in R^d (FLANN behind a plain interface).
+/// \brief k-nearest-neighbour queries in R^d, exact unless asked (FLANN behind a plain interface).
 
 #include <spectral_corr/types.h>
 
@@ -20,12 +20,15 @@ struct KnnIndexOptions {
   /// scattered points in high dimension; a kd-tree stays fast for any d when the points lie
   /// near a low-dimensional manifold (a spectral embedding of a surface: zoomout.h).
   int max_tree_dimension = 8;
+  /// Approximate kd-tree search: each returned neighbour is within (1 + eps) times the distance
+  /// of the true one (0 = exact). The linear scan is always exact.
+  double approximation = 0.0;
 };
 
 /// \brief A search structure over a fixed point set (#P by d), built once, queried many times.
 ///
-/// Exact search: a single kd-tree for d <= options.max_tree_dimension, a linear scan
-/// (vectorized) above that.
+/// Exact search by default: a single kd-tree for d <= options.max_tree_dimension, a linear
+/// scan (vectorized) above that.
 /// Ties are broken by the smaller point index, so results are deterministic.
 class KnnIndex {
  public:

@@ -25,10 +25,14 @@
 namespace spectral_corr {
 
 /// The cotangent Laplacian of a mesh restricted to a vertex subset.
+/// Lengths are measured in `length_unit` (the kept vertices' RMS distance from their centroid), so that
+/// neither tiny nor huge coordinates underflow or overflow (the stiffness is scale-invariant;
+/// mass times length_unit^2 is the area in mesh units).
 struct CotanLaplacian {
   Eigen::SparseMatrix<double> stiffness;  ///< #n by #n, positive semi-definite (W, rows sum to 0)
-  Eigen::VectorXd mass;                   ///< #n lumped (barycentric) vertex areas
+  Eigen::VectorXd mass;                   ///< #n lumped (barycentric) vertex areas, in length_unit^2
   std::vector<int> vertices;              ///< #n mesh vertex of each row
+  double length_unit = 1.0;               ///< mesh units per unit of the mass's lengths
 };
 
 /// \brief Cotangent stiffness and lumped mass on the faces whose three corners are in \p mask.
@@ -44,13 +48,30 @@ inline CotanLaplacian cotan_laplacian(const Mesh& mesh, const Eigen::VectorXi& m
       out.vertices.push_back(static_cast<int>(v));
     }
   const int n = static_cast<int>(out.vertices.size());
+  if (n == 0) throw InvalidInputError("cotan_laplacian: the mask keeps no vertex");
+  // The unit: the RMS distance of the kept vertices from their centroid (invariant under rigid
+  // motions), computed after a provisional scaling by the largest coordinate so that nothing
+  // underflows or overflows.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  double extent = 0;
+  for (int v : out.vertices) extent = std::max(extent, mesh.V.row(v).cwiseAbs().maxCoeff());
+  if (!(extent > 0)) throw InvalidInputError("cotan_laplacian: the kept vertices are all at the origin");
+  for (int v : out.vertices) centre += mesh.V.row(v).transpose() / extent;
+  centre /= double(n);
+  double spread = 0;
+  for (int v : out.vertices) spread += (mesh.V.row(v).transpose() / extent - centre).squaredNorm();
+  spread = std::sqrt(spread / n);
+  if (!(spread > 0)) throw InvalidInputError("cotan_laplacian: the kept vertices all coincide");
+  out.length_unit = extent * spread;
+  centre *= extent;
+  auto position = [&](int v) -> Eigen::Vector3d { return (mesh.V.row(v).transpose() / extent - centre / extent) / spread; };
   out.mass = Eigen::VectorXd::Zero(n);
   std::vector<Eigen::Triplet<double>> entries;
   entries.reserve(static_cast<size_t>(mesh.num_faces()) * 12);
   for (Eigen::Index f = 0; f < mesh.num_faces(); ++f) {
     const int i[3] = {row[mesh.F(f, 0)], row[mesh.F(f, 1)], row[mesh.F(f, 2)]};
     if (i[0] < 0 || i[1] < 0 || i[2] < 0) continue;
-    const Eigen::Vector3d p[3] = {mesh.V.row(mesh.F(f, 0)), mesh.V.row(mesh.F(f, 1)), mesh.V.row(mesh.F(f, 2))};
+    const Eigen::Vector3d p[3] = {position(mesh.F(f, 0)), position(mesh.F(f, 1)), position(mesh.F(f, 2))};
     const double double_area = (p[1] - p[0]).cross(p[2] - p[0]).norm();
     if (!(double_area > 0))
       throw InvalidInputError("cotan_laplacian: face " + std::to_string(f) + " has zero area");
@@ -120,9 +141,8 @@ class ShiftInvertOperator {
 /// \brief The \p options.size eigenfunctions of the Laplace–Beltrami operator with the
 /// smallest eigenvalues.
 ///
-/// Shift-and-invert Lanczos around a small negative shift (relative to the mean of W's diagonal
-/// over M's), so the factorization is positive definite and the smallest eigenvalues converge
-/// first. Each eigenfunction's sign is fixed (its largest-magnitude entry is positive) so the
+/// Shift-and-invert Lanczos around a small negative shift, so the factorization is positive
+/// definite and the smallest eigenvalues converge first. Each eigenfunction's sign is fixed (its largest-magnitude entry is positive) so the
 /// basis is deterministic.
 /// \throw SolverError when Lanczos does not converge or the result is not finite
 inline LaplaceBasis laplace_basis(const CotanLaplacian& laplacian, const LaplaceBasisOptions& options = {}) {
@@ -130,12 +150,12 @@ inline LaplaceBasis laplace_basis(const CotanLaplacian& laplacian, const Laplace
   const int k = static_cast<int>(std::min<Eigen::Index>(options.size, n - 1));
   if (k < 1) throw InvalidInputError("laplace_basis: need at least 2 vertices, got " + std::to_string(n));
   const Eigen::Index ncv = std::min<Eigen::Index>(n, std::max(2 * k + 1, k + 20));
-  double scale = 0;  // a typical eigenvalue magnitude: diagonal of W over mass
-  for (Eigen::Index i = 0; i < n; ++i) scale += laplacian.stiffness.coeff(i, i) / laplacian.mass(i);
-  scale /= double(n);
-  // A shift far below the spectrum's start keeps the constant mode (eigenvalue 0) from dominating
-  // the Krylov space by orders of magnitude (that broke the tridiagonal solve on TOSCA cat1).
-  const double sigma = -1e-3 * scale;
+  // The shift: minus Weyl's estimate of the first nonzero eigenvalue, 4 pi / area. Relative to
+  // the low spectrum it does not depend on the resolution (a shift from the matrix entries, ~1/h^2,
+  // grew 10x from 5k to 52k vertices and slowed convergence 20x), and it keeps the constant mode
+  // (eigenvalue 0) from dominating the Krylov space (which broke the tridiagonal solve on
+  // TOSCA cat1 with a tiny shift).
+  const double sigma = -4.0 * M_PI / laplacian.mass.sum();
 
   detail::ShiftInvertOperator op(laplacian.stiffness, laplacian.mass);
   Eigen::SparseMatrix<double> M(n, n);

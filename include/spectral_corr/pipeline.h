@@ -187,8 +187,8 @@ std::pair<Sampling, Sampling> sample_both(const Mesh& src, const Solver& src_sol
 
 /// \brief The dense map refined by ZoomOut in the Laplace–Beltrami bases of both shapes'
 /// largest components (computed side by side).
-inline VertexMap spectral_refinement(const Mesh& src, const Mesh& dst, const VertexMap& map,
-                                     const PipelineOptions& o, int threads) {
+inline ZoomOutResult spectral_refinement(const Mesh& src, const Mesh& dst, const VertexMap& map,
+                                         const PipelineOptions& o, int threads) {
   LaplaceBasisOptions basis_options;
   basis_options.size = o.zoomout.final_size;
   std::vector<std::string> src_warnings, dst_warnings;  // already reported by the sampling stage
@@ -197,7 +197,7 @@ inline VertexMap spectral_refinement(const Mesh& src, const Mesh& dst, const Ver
       threads >= 2,
       [&] { src_basis = laplace_basis(cotan_laplacian(src, largest_component_mask(src, "", src_warnings)), basis_options); },
       [&] { dst_basis = laplace_basis(cotan_laplacian(dst, largest_component_mask(dst, "", dst_warnings)), basis_options); });
-  return zoomout(src_basis, dst_basis, map, o.zoomout, threads).map;
+  return zoomout(src_basis, dst_basis, map, o.zoomout, threads);
 }
 
 }  // namespace detail
@@ -313,7 +313,12 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
   if (o.zoomout.final_size > 0) {
     t0 = clock::now();
     say("spectral refinement (ZoomOut)");
-    out.map = detail::spectral_refinement(src, dst, out.map, o, threads);
+    ZoomOutResult refined = detail::spectral_refinement(src, dst, out.map, o, threads);
+    if (refined.rejected)
+      out.warnings.push_back("spectral refinement rejected: its map fits a functional map worse (residual " +
+                             std::to_string(refined.residual) + ") than the dense map (" +
+                             std::to_string(refined.seed_residual) + "); the dense map is kept");
+    out.map = std::move(refined.map);
     out.timings.spectral_refinement = detail::seconds_since(t0);
   }
   out.timings.total = detail::seconds_since(t_start);

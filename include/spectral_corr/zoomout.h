@@ -19,6 +19,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -27,16 +28,48 @@ namespace spectral_corr {
 /// Options of zoomout.
 struct ZoomOutOptions {
   int initial_size = 20;  ///< basis size of the first functional map
-  int final_size = 100;   ///< basis size of the last one (clamped to both bases' sizes); 0 = no refinement
-  int step = 5;           ///< basis growth per iteration
+  int final_size = 120;   ///< basis size of the last one (clamped to both bases' sizes); 0 = no refinement
+  int step = 10;          ///< basis growth per iteration
+  /// Source vertices (a fixed pseudo-random subset) that fit C and move in the intermediate
+  /// iterations; every vertex moves in the last one. 0 = all. The fit is a least-squares problem
+  /// with a few hundred unknowns per column, so a few thousand rows determine it.
+  int fit_vertices = 2000;
+  /// Nearest neighbours of the intermediate iterations may be (1 + this) times farther than the
+  /// nearest (kd-tree search in up to final_size dimensions dominates the cost); the last
+  /// iteration is exact.
+  double approximation = 1.0;
 };
 
 /// Result of zoomout.
 struct ZoomOutResult {
-  VertexMap map;                   ///< #Vs refined map (vertices outside the source basis keep their seed)
+  VertexMap map;                   ///< #Vs refined map, or the seed if rejected (vertices outside the source basis keep their seed)
   Eigen::MatrixXd functional_map;  ///< final k by k C: target coefficients to source coefficients
   int iterations = 0;
+  /// The criterion both maps are judged by: spectral_residual() in the final basis size.
+  double seed_residual = 0, residual = 0;
+  bool rejected = false;  ///< the refined map fitted its own functional map worse than the seed: seed kept
 };
+
+/// \brief How far a map is from being a functional map in the first \p k eigenfunctions:
+/// min over C of sum_v mass(v) |Φs[v] C - Φt[T(v)]|^2, over the source rows with an image,
+/// divided by their mass and by k (0 for a map that pulls the k target functions back into the
+/// span of the k source ones; ~2 for unrelated functions).
+/// \param image  #ns target basis row of each source basis row (-1: none)
+inline double spectral_residual(const LaplaceBasis& src, const LaplaceBasis& dst, const Eigen::VectorXi& image, int k) {
+  std::vector<int> rows;
+  for (Eigen::Index r = 0; r < image.size(); ++r)
+    if (image(r) >= 0) rows.push_back(static_cast<int>(r));
+  Eigen::MatrixXd A(rows.size(), k), B(rows.size(), k);
+  Eigen::VectorXd weight(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    A.row(i) = src.functions.row(rows[i]).head(k);
+    B.row(i) = dst.functions.row(image(rows[i])).head(k);
+    weight(i) = src.mass(rows[i]);
+  }
+  const Eigen::MatrixXd AtW = A.transpose() * weight.asDiagonal();
+  const Eigen::MatrixXd C = (AtW * A).ldlt().solve(AtW * B);
+  return (weight.asDiagonal() * (A * C - B).rowwise().squaredNorm()).sum() / weight.sum() / k;
+}
 
 /// \brief Refine \p seed by ZoomOut.
 /// \param src, dst  Laplace–Beltrami bases of the two shapes (over the vertices being matched)
@@ -65,34 +98,58 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
     usable += image(r) >= 0;
   }
   if (usable == 0) throw InvalidInputError("zoomout: no source vertex has a seed image in the target basis");
+  const Eigen::VectorXi seed_image = image;
+
+  // the rows that take part in the intermediate iterations
+  std::vector<int> fit_rows;
+  for (Eigen::Index r = 0; r < ns; ++r)
+    if (image(r) >= 0) fit_rows.push_back(static_cast<int>(r));
+  if (options.fit_vertices > 0 && static_cast<int>(fit_rows.size()) > options.fit_vertices) {
+    std::mt19937 rng(1);  // Fisher–Yates with the raw generator: the same subset on every platform
+    for (int i = 0; i < options.fit_vertices; ++i)
+      std::swap(fit_rows[i], fit_rows[i + rng() % (fit_rows.size() - i)]);
+    fit_rows.resize(options.fit_vertices);
+    std::sort(fit_rows.begin(), fit_rows.end());
+  }
+  const int nf = static_cast<int>(fit_rows.size());
 
   ZoomOutResult out;
   KnnIndexOptions tree;
   tree.max_tree_dimension = final_size;  // spectral coordinates lie near a surface: a kd-tree pays
   for (int k = std::min(options.initial_size, final_size);; k = std::min(k + step, final_size)) {
-    // C = Φs^T Ms Φt[T] over the rows with an image (the others weigh 0)
-    Eigen::MatrixXd pulled(ns, k);  // Φt[T(v)], row by row
-    Eigen::VectorXd weight(ns);
-    for (Eigen::Index r = 0; r < ns; ++r) {
-      weight(r) = image(r) >= 0 ? src.mass(r) : 0.0;
-      if (image(r) >= 0)
-        pulled.row(r) = dst.functions.row(image(r)).head(k);
-      else
-        pulled.row(r).setZero();
+    // C minimizes sum over the fit rows of mass * |Φs[v] C - Φt[T(v)]|^2 (on all rows with
+    // M-orthonormal Φs that is C = Φs^T Ms Φt[T]; on a subset, the normal equations)
+    Eigen::MatrixXd A(nf, k), B(nf, k);
+    Eigen::VectorXd weight(nf);
+    for (int i = 0; i < nf; ++i) {
+      A.row(i) = src.functions.row(fit_rows[i]).head(k);
+      B.row(i) = dst.functions.row(image(fit_rows[i])).head(k);
+      weight(i) = src.mass(fit_rows[i]);
     }
-    const Eigen::MatrixXd C = (src.functions.leftCols(k).transpose() * weight.asDiagonal()) * pulled;
+    const Eigen::MatrixXd AtW = A.transpose() * weight.asDiagonal();
+    const Eigen::MatrixXd C = (AtW * A).ldlt().solve(AtW * B);
     // v's image: the target vertex w with Φt[w] C^T nearest to Φs[v]. (Not Φs[v] C against Φt:
     // the two agree when C is orthogonal, but a C fitted to a map that folds has small singular
     // values, and Φs C then shrinks every query towards the origin.)
+    tree.approximation = k >= final_size ? 0.0 : options.approximation;
     const KnnIndex index(dst.functions.leftCols(k) * C.transpose(), tree);
-    const KnnResult nearest = index.query(src.functions.leftCols(k), 1, threads);
-    image = nearest.indices.col(0);
     ++out.iterations;
     out.functional_map = C;
-    if (k >= final_size) break;
+    if (k >= final_size) {
+      image = index.query(src.functions.leftCols(k), 1, threads).indices.col(0);
+      break;
+    }
+    const KnnResult nearest = index.query(A, 1, threads);
+    for (int i = 0; i < nf; ++i) image(fit_rows[i]) = nearest.indices(i, 0);
   }
+  // The refinement must not undo the seed: judged by the energy it minimizes, the refined map
+  // must fit its own functional map at least as well as the seed does.
+  out.seed_residual = spectral_residual(src, dst, seed_image, final_size);
+  out.residual = spectral_residual(src, dst, image, final_size);
   out.map = seed;
-  for (Eigen::Index r = 0; r < ns; ++r) out.map(src.vertices[r]) = dst.vertices[image(r)];
+  out.rejected = !(out.residual <= out.seed_residual);
+  if (!out.rejected)
+    for (Eigen::Index r = 0; r < ns; ++r) out.map(src.vertices[r]) = dst.vertices[image(r)];
   return out;
 }
 
