@@ -3,19 +3,35 @@ project(spectral_corr VERSION 0.1.0 LANGUAGES CXX)
 
 # Tests, apps and benchmarks are on by default only when this is the top-level project,
 # so that add_subdirectory() users get just the library.
+# Built by scikit-build-core (pip install ., see pyproject.toml): the library and the Python
+# module only.
 set(_sc_top OFF)
-if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR AND NOT SKBUILD)
   set(_sc_top ON)
+endif()
+set(_sc_python OFF)
+if(SKBUILD)
+  set(_sc_python ON)
 endif()
 option(SPECTRAL_CORR_BUILD_TESTS "Build the Catch2 test suite" ${_sc_top})
 option(SPECTRAL_CORR_BUILD_APPS "Build the command-line tools" ${_sc_top})
 option(SPECTRAL_CORR_BUILD_BENCH "Build the benchmarks" ${_sc_top})
 option(SPECTRAL_CORR_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SPECTRAL_CORR_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(SPECTRAL_CORR_BUILD_PYTHON "Build the Python module spectral_corr._core (nanobind; python/)" ${_sc_python})
+# A built tree whose library the Python module links instead of compiling it again (scripts/test.sh
+# passes its own build directory): only the module is configured and built here then.
+set(SPECTRAL_CORR_PREBUILT_DIR "" CACHE PATH "build tree of spectral_corr to link the Python module against")
 
 # Release by default, only when top-level: a parent project's (possibly empty) build type is its own.
 if(_sc_top AND NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+if(SPECTRAL_CORR_BUILD_PYTHON AND SPECTRAL_CORR_PREBUILT_DIR)
+  find_package(spectral_corr CONFIG REQUIRED PATHS "${SPECTRAL_CORR_PREBUILT_DIR}" NO_DEFAULT_PATH)
+  add_subdirectory(python)
+  return()
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -119,6 +135,13 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/spectral_corrConfigVersio
 install(FILES ${PROJECT_BINARY_DIR}/spectral_corrConfig.cmake
   ${PROJECT_BINARY_DIR}/spectral_corrConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spectral_corr)
+
+# The same targets from the build tree: find_package(spectral_corr PATHS build) (SPECTRAL_CORR_PREBUILT_DIR).
+export(EXPORT spectral_corrTargets NAMESPACE spectral_corr:: FILE ${PROJECT_BINARY_DIR}/spectral_corrTargets.cmake)
+
+if(SPECTRAL_CORR_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # ---- libFuzzer targets (clang only; see fuzz/README.md) ------------------------------------
 if(SPECTRAL_CORR_FUZZ)
