@@ -1,0 +1,55 @@
+"""Ctrl-C (SIGINT) stops a long match cleanly with KeyboardInterrupt, at the next stage."""
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+from conftest import DATA
+
+CHILD = textwrap.dedent(
+    """
+    import sys, time
+    import spectral_corr
+    a = spectral_corr.read_mesh(sys.argv[1])
+    b = spectral_corr.read_mesh(sys.argv[2])
+    def progress(line):
+        print("stage", line, flush=True)
+    try:
+        spectral_corr.match(a, b, refine=20, progress=progress)
+        print("finished", flush=True)
+    except KeyboardInterrupt:
+        print("interrupted", flush=True)
+    # the interpreter and the module are fine afterwards
+    r = spectral_corr.match(a, b, samples=40, hypotheses=1, symmetry_maps=0, refine=0)
+    print("next match", len(r.map), flush=True)
+    """
+)
+
+
+def test_ctrl_c_interrupts_a_match():
+    child = subprocess.Popen(
+        [sys.executable, "-c", CHILD, str(DATA / "creature_a.off"), str(DATA / "creature_b.off")],
+        stdout=subprocess.PIPE, text=True,
+    )
+    try:
+        lines = []
+        for line in child.stdout:  # wait until the match is under way
+            lines.append(line.strip())
+            if line.startswith("stage sampling"):
+                break
+        sent = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        rest, _ = child.communicate(timeout=120)
+        latency = time.monotonic() - sent
+    finally:
+        if child.poll() is None:
+            child.kill()
+    lines += rest.split("\n")
+    assert child.returncode == 0, lines
+    assert "interrupted" in lines and "finished" not in lines, lines
+    assert "next match 2562" in lines, lines
+    # stopped within a stage or two, long before the 20 refinement rounds
+    assert not any("round 20/20" in s for s in lines), lines
+    assert latency < 60, latency
