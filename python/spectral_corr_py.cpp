@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -117,7 +118,11 @@ template <class T>
 T integer_value(const NumberOption<T>& opt, nb::handle h, T current) {
   if (PyBool_Check(h.ptr()) || !PyIndex_Check(h.ptr()))
     throw nb::type_error(("option " + std::string(opt.name) + " must be an int, got " + python_type_name(h)).c_str());
-  const long long v = nb::cast<long long>(nb::steal(PyNumber_Index(h.ptr())));
+  nb::object index = nb::steal(PyNumber_Index(h.ptr()));
+  if (!index.is_valid()) throw nb::python_error();
+  int overflow = 0;
+  const long long v = PyLong_AsLongLongAndOverflow(index.ptr(), &overflow);
+  if (overflow != 0) out_of_range(opt.name, nb::cast<std::string>(nb::str(index)), opt.lo, opt.hi);
   // the library's default is always accepted back (e.g. radius=0 means "use samples")
   if (static_cast<double>(v) == static_cast<double>(current)) return current;
   if (v < opt.lo || v > opt.hi) out_of_range(opt.name, std::to_string(v), opt.lo, opt.hi);
@@ -230,13 +235,16 @@ struct PythonErrorPending : std::exception {
 
 /// The pipeline's progress function: with the GIL held, runs Python's signal handlers (Ctrl-C
 /// raises KeyboardInterrupt there) and then the user's callable, if any, with the stage's line.
+/// The callable is held through a shared_ptr: copies of the function made without the GIL then
+/// never touch a Python reference count. The caller drops the last copy with the GIL held.
 sc::ProgressFn python_progress(nb::object callable) {
-  return [callable = std::move(callable)](const std::string& line) {
+  auto held = std::make_shared<nb::object>(std::move(callable));
+  return [held](const std::string& line) {
     nb::gil_scoped_acquire gil;
     if (PyErr_CheckSignals() != 0) throw PythonErrorPending();
-    if (callable.is_none()) return;
+    if (held->is_none()) return;
     try {
-      callable(line);
+      (*held)(line);
     } catch (nb::python_error& e) {
       e.restore();
       throw PythonErrorPending();

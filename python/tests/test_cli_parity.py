@@ -97,6 +97,8 @@ def test_option_values():
         _core.describe_options({"geodesics": "fast"})
     with pytest.raises(ValueError, match=r"option c=nan is outside \[0.01, 100\]"):
         _core.describe_options({"c": float("nan")})
+    with pytest.raises(ValueError, match=r"option samples=10{30} is outside \[4, 100000\]"):
+        _core.describe_options({"samples": 10**30})
     assert "samples=100" in _core.describe_options({"samples": np.int64(100)})
     assert "radius=0.05" in _core.describe_options({"radius": np.float32(0.05).item()})
     paper = _core.describe_options({"paper": True})
