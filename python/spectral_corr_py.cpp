@@ -11,7 +11,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
-#include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <cstdint>
 #include <filesystem>
@@ -107,9 +107,16 @@ std::string value_text(double x) {
   return buf;
 }
 
+/// The CLI's flag of an option name: "--" and '_' as '-'.
+std::string cli_flag(const char* name) {
+  std::string flag = std::string("--") + name;
+  std::replace(flag.begin(), flag.end(), '_', '-');
+  return flag;
+}
+
 [[noreturn]] void out_of_range(const char* name, const std::string& value, double lo, double hi) {
   throw nb::value_error(("option " + std::string(name) + "=" + value + " is outside [" + value_text(lo) + ", " +
-                         value_text(hi) + "] (the range of the CLI's --" + name + ")")
+                         value_text(hi) + "] (the range of the CLI's " + cli_flag(name) + ")")
                             .c_str());
 }
 
@@ -140,8 +147,7 @@ double real_value(const NumberOption<double>& opt, nb::handle h, double current)
   }
   if (v == current) return current;
   if (!(v >= opt.lo && v <= opt.hi)) {
-    std::string text = nb::cast<std::string>(nb::repr(h));
-    out_of_range(opt.name, text, opt.lo, opt.hi);
+    out_of_range(opt.name, nb::cast<std::string>(nb::str(h)), opt.lo, opt.hi);
   }
   return v;
 }
@@ -152,7 +158,7 @@ bool flag_value(const char* name, nb::handle h) {
   return h.ptr() == Py_True;
 }
 
-/// Every keyword option name, in the CLI's --help order where it matters little.
+/// Every keyword option name (the CLI's long flags without "--", '-' as '_').
 std::vector<std::string> option_names() {
   std::vector<std::string> names;
   for (const auto& o : int_options) names.push_back(o.name);

@@ -139,14 +139,15 @@ def test_same_map_as_the_cli(cli, creature, tmp_path, cli_args, options):
 
 def test_evaluate_agrees_with_spectral_eval(eval_cli, creature, tmp_path):
     (V, F), (W, G) = creature
-    result = spectral_corr.match(V, F, W, G, samples=150)
+    wrong = np.roll(np.arange(len(V)), 5)  # a map with errors of all sizes (the pair shares its vertex order)
     out = tmp_path / "map.txt"
-    out.write_text("".join(f"{t}\n" for t in result.map))
+    out.write_text("".join(f"{t}\n" for t in wrong))
     cli = json.loads(
         subprocess.run([eval_cli, str(DATA / "creature_a.off"), str(DATA / "creature_b.off"), str(out), "--json"],
                        capture_output=True, text=True, check=True).stdout
     )
-    ev = spectral_corr.evaluate(result, (W, G))
+    ev = spectral_corr.evaluate(wrong, (W, G))
+    assert ev.mean > 0.01
     assert ev.points == cli["points"] == len(V)
     assert ev.mean == pytest.approx(cli["mean"], abs=1e-6)
     assert ev.median == pytest.approx(cli["median"], abs=1e-6)
