@@ -139,7 +139,9 @@ def test_same_map_as_the_cli(cli, creature, tmp_path, cli_args, options):
 
 def test_evaluate_agrees_with_spectral_eval(eval_cli, creature, tmp_path):
     (V, F), (W, G) = creature
-    wrong = np.roll(np.arange(len(V)), 5)  # a map with errors of all sizes (the pair shares its vertex order)
+    # a map with errors of many sizes (the pair shares its vertex order) onto few distinct
+    # vertices (one geodesic solve each)
+    wrong = np.arange(len(V)) - np.arange(len(V)) % 40
     out = tmp_path / "map.txt"
     out.write_text("".join(f"{t}\n" for t in wrong))
     cli = json.loads(
