@@ -41,6 +41,7 @@ fi
 # `python -m pip`, not bin/pip: a script's #! line breaks when the path is long
 "$VENV/bin/python" -m pip install -q --disable-pip-version-check -r "$ROOT/python/requirements.txt"
 echo "[setup_python] building and installing the spectral_corr package"
-CMAKE_BUILD_PARALLEL_LEVEL="${CMAKE_BUILD_PARALLEL_LEVEL:-$(nproc)}" \
+# (through ccache when installed; paths relative to the checkout, so another clone hits too)
+CCACHE_BASEDIR="${CCACHE_BASEDIR:-$ROOT}" CMAKE_BUILD_PARALLEL_LEVEL="${CMAKE_BUILD_PARALLEL_LEVEL:-$(nproc)}" \
   "$VENV/bin/python" -m pip install -q --disable-pip-version-check --no-build-isolation \
   -C cmake.define.SPECTRAL_CORR_PREBUILT_DIR="$BUILD_DIR" -C build-dir="$BUILD_DIR/python" "$ROOT"
