@@ -78,6 +78,9 @@ const NumberOption<int> int_options[] = {
     {"self_alignments", [](O& o) -> int& { return o.symmetry.self_alignments; }, 1, 47},
     {"refine", [](O& o) -> int& { return o.refinement.iterations; }, 0, 20},
     {"refine_neighbours", [](O& o) -> int& { return o.refinement.neighbours; }, 3, 1000},
+    {"zoomout", [](O& o) -> int& { return o.zoomout.final_size; }, 0, 1000},
+    {"zoomout_start", [](O& o) -> int& { return o.zoomout.initial_size; }, 1, 1000},
+    {"zoomout_step", [](O& o) -> int& { return o.zoomout.step; }, 1, 1000},
     {"dense_anchors", [](O& o) -> int& { return o.dense.num_anchors; }, 1, 1000},
     {"orient_neighbours", [](O& o) -> int& { return o.solve.orientation.neighbours; }, 2, 100},
     {"orient_skip", [](O& o) -> int& { return o.solve.orientation.skip; }, 0, 100},
@@ -300,6 +303,7 @@ nb::dict result_dict(sc::MatchResult& r, const sc::PipelineOptions& o, std::vect
   timings["assignment"] = t.assignment;
   timings["refinement"] = t.refinement;
   timings["dense"] = t.dense;
+  timings["spectral_refinement"] = t.spectral_refinement;
   timings["total"] = t.total;
   d["timings"] = timings;
   warnings.insert(warnings.end(), r.warnings.begin(), r.warnings.end());

@@ -19,7 +19,8 @@ def test_rigid_copy_maps_to_itself(small_pair):
     assert r.base_pairs.shape == (len(r.base_src), 2)
     assert np.array_equal(r.base_pairs[:, 0], r.base_src)
     assert np.all(np.diff(r.base_score) <= 0)  # best pairs first
-    assert set(r.timings) == {"geodesic_setup", "sampling", "embedding", "assignment", "refinement", "dense", "total"}
+    assert set(r.timings) == {"geodesic_setup", "sampling", "embedding", "assignment", "refinement", "dense",
+                              "spectral_refinement", "total"}
     assert r.timings["total"] >= r.timings["assignment"] >= 0
     assert r.warnings == []
     assert r.num_src_samples == r.num_dst_samples == 60
@@ -82,7 +83,7 @@ def test_progress_callable_sees_each_stage(small_pair):
     lines = []
     spectral_corr.match(V, F, W, G, progress=lines.append, **FAST)
     assert lines[0].startswith("building geodesic solvers")
-    assert "dense map" in lines[-1]
+    assert "dense map" in lines[-2] and "ZoomOut" in lines[-1]
     assert any("sampling" in s for s in lines)
 
 
