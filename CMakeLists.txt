@@ -37,7 +37,7 @@ include(GNUInstallDirs)
 # refinement.h dense_map.h evaluation.h map_io.h procedural_meshes.h. Every other header uses a
 # class or function implemented in src/, so it needs spectral_corr::spectral_corr (which links
 # this target publicly): knn.h (KnnIndex, FLANN) and so alignment.h candidates.h affinity.h
-# assignment.h consistent_candidates.h visualization.h; geodesics.h (CGAL); mesh_io.h
+# assignment.h consistent_candidates.h visualization.h; geodesics.h (CGAL) and heat_geodesics.h; mesh_io.h
 # mesh_checks.h; pipeline.h and the umbrella spectral_corr.h. (Both kinds share one include/ tree, so
 # this list is the contract; moving KnnIndex behind the INTERFACE target would drag FLANN into it.)
 add_library(spectral_corr_headers INTERFACE)
@@ -50,7 +50,8 @@ target_compile_features(spectral_corr_headers INTERFACE cxx_std_17)
 target_link_libraries(spectral_corr_headers INTERFACE Eigen3::Eigen Spectra::Spectra Threads::Threads)
 
 # ---- compiled part: the stages behind OpenMesh, CGAL and FLANN -------------------------------
-# CGAL is instantiated in geodesics_cgal.cpp only: it dominates compile time.
+# CGAL is instantiated in geodesics_cgal.cpp only: it dominates compile time (heat_geodesics.cpp,
+# our own heat method, is Eigen only).
 # The mesh reader and writer, one file per format (OpenMesh in openmesh_reader.cpp only, zlib in
 # gzip.cpp only); fuzz/CMakeLists.txt compiles the same list again with instrumentation.
 set(SPECTRAL_CORR_IO_SOURCES
@@ -68,6 +69,7 @@ add_library(spectral_corr
   ${SPECTRAL_CORR_IO_SOURCES}
   src/mesh_checks.cpp
   src/geodesics_cgal.cpp
+  src/heat_geodesics.cpp
   src/knn_flann.cpp
   src/pipeline.cpp)
 add_library(spectral_corr::spectral_corr ALIAS spectral_corr)

@@ -20,6 +20,7 @@ endfunction()
 # one test file per header
 sc_add_test(core_test)
 sc_add_test(geodesics_test)
+sc_add_test(heat_geodesics_test)
 sc_add_test(mds_test)
 sc_add_test(alignment_test)
 sc_add_test(knn_test)
