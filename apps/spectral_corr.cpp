@@ -60,10 +60,11 @@ void add_method_options(CLI::App& app, sc::PipelineOptions& o) {
   static const std::map<std::string, sc::GeodesicMethod> methods = {
       {"heat", sc::GeodesicMethod::HeatIntrinsicDelaunay},
       {"heat-direct", sc::GeodesicMethod::HeatDirect},
-      {"exact", sc::GeodesicMethod::Exact}};
+      {"exact", sc::GeodesicMethod::Exact},
+      {"fast-heat", sc::GeodesicMethod::FastHeat}};
   app.add_option("-g,--geodesics", o.geodesics, "geodesic method")
       ->transform(CLI::CheckedTransformer(methods))
-      ->option_text("heat|heat-direct|exact (default " + sc::to_string(o.geodesics) + ")");
+      ->option_text("heat|heat-direct|exact|fast-heat (default " + sc::to_string(o.geodesics) + ")");
   app.add_option("--hypotheses", o.hypotheses, "alignment hypotheses carried through the assignment")
       ->check(CLI::Range(1, 48))->capture_default_str();
   app.add_option("--reassign", o.reassignment.rounds,

@@ -51,7 +51,7 @@ std::optional<int> parse(int argc, char** argv, EvalArgs& args) {
   app.add_flag("--json", args.json, "print one JSON object instead of text");
   app.add_option("-g,--geodesics", args.geodesics,
                  "geodesic method for the errors (exact is ~100x slower: use it with --samples)")
-      ->check(CLI::IsMember({"heat", "heat-direct", "exact"}))
+      ->check(CLI::IsMember({"heat", "heat-direct", "exact", "fast-heat"}))
       ->capture_default_str();
   app.add_option("-t,--threads", args.threads, "worker threads (0 = all cores)");
   app.footer("Exit status: 0 success, 2 usage error, 3 bad input, 5 cannot write the curve, 1 internal error.");

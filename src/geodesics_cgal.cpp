@@ -16,6 +16,7 @@
 #include <spectral_corr/core/union_find.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/geodesics.h>
+#include <spectral_corr/heat_geodesics.h>
 
 // The heat method's default linear algebra (Eigen SimplicialLDLT) needs this. The top-level
 // CMakeLists only links CGAL::Eigen3_support when that target exists (it needs
@@ -46,8 +47,9 @@ GeodesicMethod parse_geodesic_method(const std::string& name) {
   if (name == "heat") return GeodesicMethod::HeatIntrinsicDelaunay;
   if (name == "heat-direct") return GeodesicMethod::HeatDirect;
   if (name == "exact") return GeodesicMethod::Exact;
+  if (name == "fast-heat") return GeodesicMethod::FastHeat;
   throw InvalidInputError("geodesic method: unknown name '" + name +
-                          "' (expected heat, heat-direct or exact)");
+                          "' (expected heat, heat-direct, exact or fast-heat)");
 }
 
 std::string to_string(GeodesicMethod method) {
@@ -55,6 +57,7 @@ std::string to_string(GeodesicMethod method) {
     case GeodesicMethod::HeatIntrinsicDelaunay: return "heat";
     case GeodesicMethod::HeatDirect: return "heat-direct";
     case GeodesicMethod::Exact: return "exact";
+    case GeodesicMethod::FastHeat: return "fast-heat";
   }
   return "unknown";
 }
@@ -165,6 +168,8 @@ std::unique_ptr<Engine> make_engine(const Component& c, GeodesicMethod method) {
       return std::make_unique<HeatEngine<CGAL::Heat_method_3::Direct>>(c);
     case GeodesicMethod::Exact:
       return std::make_unique<ExactEngine>(c);
+    case GeodesicMethod::FastHeat:
+      break;  // not a CGAL engine: GeodesicSolver forwards to HeatGeodesics
   }
   throw InvalidInputError("geodesics: unknown GeodesicMethod value " +
                           std::to_string(static_cast<int>(method)));
@@ -297,6 +302,8 @@ struct GeodesicSolver::Impl {
   /// per component: exact engines, built only when a heat solve fails (see query)
   std::vector<std::unique_ptr<EnginePool>> fallback_pools;
   mutable std::atomic<long> num_fallbacks{0};
+  /// GeodesicMethod::FastHeat: everything is forwarded to it (no components or pools here)
+  std::unique_ptr<HeatGeodesics> own_heat;
 
   /// Connected components of the face graph (union-find over face corners), numbered in order of
   /// their first (smallest) referenced vertex; sets component_of, local_index, and each
@@ -411,6 +418,10 @@ GeodesicSolver::GeodesicSolver(const Mesh& mesh, GeodesicMethod method) : impl_(
   Impl& im = *impl_;
   im.method = method;
   im.num_vertices = mesh.V.rows();
+  if (method == GeodesicMethod::FastHeat) {
+    im.own_heat = std::make_unique<HeatGeodesics>(mesh);
+    return;
+  }
   im.split_into_components(mesh);
   for (auto& cp : im.components) fill_component(mesh, im.local_index, method, *cp);
   im.build_pools();
@@ -424,6 +435,7 @@ Eigen::Index GeodesicSolver::num_vertices() const { return impl_->num_vertices; 
 GeodesicMethod GeodesicSolver::method() const { return impl_->method; }
 long GeodesicSolver::num_exact_fallbacks() const { return impl_->num_fallbacks.load(); }
 int GeodesicSolver::num_components() const {
+  if (impl_->own_heat) return impl_->own_heat->num_components();
   int n = static_cast<int>(impl_->components.size());
   for (int c : impl_->component_of) n += (c < 0);
   return n;
@@ -433,6 +445,7 @@ Eigen::VectorXd GeodesicSolver::distances_from(int source) const {
   if (source < 0 || source >= impl_->num_vertices)
     throw InvalidInputError("geodesics: source vertex " + std::to_string(source) + " outside [0, " +
                             std::to_string(impl_->num_vertices) + ")");
+  if (impl_->own_heat) return impl_->own_heat->distances_from(source);
   Eigen::VectorXd d(impl_->num_vertices);
   impl_->query(source, d.data(), 1);
   return d;
@@ -446,6 +459,7 @@ Eigen::MatrixXd GeodesicSolver::distances_from(const std::vector<int>& sources, 
       throw InvalidInputError("geodesics: sources[" + std::to_string(i) + "] = " + std::to_string(sources[i]) +
                               " outside [0, " + std::to_string(impl_->num_vertices) + ")");
   if (threads < 0) throw InvalidInputError("geodesics: threads = " + std::to_string(threads) + " must be >= 0");
+  if (impl_->own_heat) return impl_->own_heat->distances_from(sources, threads);
   threads = std::min<int>(resolve_threads(threads), static_cast<int>(sources.size()));
 
   const auto ns = static_cast<Eigen::Index>(sources.size());

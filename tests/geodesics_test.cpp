@@ -19,7 +19,7 @@ using namespace spectral_corr;
 namespace {
 
 const GeodesicMethod kAllMethods[] = {GeodesicMethod::HeatIntrinsicDelaunay, GeodesicMethod::HeatDirect,
-                                      GeodesicMethod::Exact};
+                                      GeodesicMethod::Exact, GeodesicMethod::FastHeat};
 
 /// Minimal reader for the shared data's gzipped triangle OFF files (header counts checked).
 /// Kept here so that this test does not depend on mesh_io.
@@ -94,7 +94,8 @@ TEST_CASE("icosphere: distances against the great-circle distance", "[geodesics]
   };
   const Case cases[] = {{GeodesicMethod::HeatIntrinsicDelaunay, 0.02, 0.06},
                         {GeodesicMethod::HeatDirect, 0.02, 0.06},
-                        {GeodesicMethod::Exact, 0.002, 0.005}};
+                        {GeodesicMethod::Exact, 0.002, 0.005},
+                        {GeodesicMethod::FastHeat, 0.02, 0.06}};
   for (const Case& c : cases) {
     GeodesicSolver solver(m, c.method);
     for (int s : {0, 17, 500, 2000}) {
@@ -120,7 +121,8 @@ TEST_CASE("flat grid: distances against the Euclidean distance", "[geodesics]") 
   };
   const Case cases[] = {{GeodesicMethod::HeatIntrinsicDelaunay, 0.03},
                         {GeodesicMethod::HeatDirect, 0.03},
-                        {GeodesicMethod::Exact, 1e-12}};
+                        {GeodesicMethod::Exact, 1e-12},
+                        {GeodesicMethod::FastHeat, 0.03}};
   for (const Case& c : cases) {
     GeodesicSolver solver(m, c.method);
     for (int s : {0, 15 + 10 * 31, 30, 17 + 3 * 31}) {  // corner, centre, corner, off-centre

@@ -17,10 +17,12 @@ namespace spectral_corr {
 enum class GeodesicMethod {
   HeatIntrinsicDelaunay,  ///< CGAL Heat_method_3 on an intrinsic Delaunay triangulation (robust default)
   HeatDirect,             ///< CGAL Heat_method_3 on the mesh as given (a bit faster, less robust)
-  Exact                   ///< CGAL Surface_mesh_shortest_path (exact polyhedral geodesics; slower)
+  Exact,                  ///< CGAL Surface_mesh_shortest_path (exact polyhedral geodesics; slower)
+  FastHeat                ///< our own heat method on an intrinsic Delaunay triangulation (HeatGeodesics,
+                          ///< heat_geodesics.h, default options): Eigen factors, no CGAL, no underflow failure
 };
 
-/// Parse "heat", "heat-direct", "exact"; throws InvalidInputError otherwise.
+/// Parse "heat", "heat-direct", "exact", "fast-heat"; throws InvalidInputError otherwise.
 GeodesicMethod parse_geodesic_method(const std::string& name);
 /// Inverse of parse_geodesic_method.
 std::string to_string(GeodesicMethod method);
@@ -41,6 +43,9 @@ std::string to_string(GeodesicMethod method);
 ///  - Every result is checked (finite, >= 0, at most the total edge length). A failed heat solve
 ///    is recomputed with the exact method for that source (see num_exact_fallbacks); a failed
 ///    exact solve throws SolverError.
+///
+/// FastHeat forwards every call to a HeatGeodesics (heat_geodesics.h: its own components, checks
+/// and messages; no exact fallback, since it does not underflow: num_exact_fallbacks stays 0).
 ///
 /// Thread-safety: distances_from is const and may be called concurrently. CGAL's solver objects
 /// keep per-query state, so each component keeps a pool of solver instances: a query borrows an
