@@ -7,3 +7,9 @@ add_executable(bench_geodesics bench_geodesics.cpp)
 target_link_libraries(bench_geodesics PRIVATE spectral_corr::spectral_corr ZLIB::ZLIB)
 target_compile_definitions(bench_geodesics PRIVATE SC_SHARED_DATA="${SC_SHARED_DATA}")
 target_compile_options(bench_geodesics PRIVATE -Wall -Wextra)
+
+# Our heat method (heat_geodesics.h) against CGAL's heat and exact methods: time and error.
+add_executable(bench_heat_geodesics bench_heat_geodesics.cpp)
+target_link_libraries(bench_heat_geodesics PRIVATE spectral_corr::spectral_corr)
+target_compile_definitions(bench_heat_geodesics PRIVATE SC_SHARED_DATA="${SC_SHARED_DATA}")
+target_compile_options(bench_heat_geodesics PRIVATE -Wall -Wextra)
