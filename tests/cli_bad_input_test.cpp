@@ -658,6 +658,8 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
     // the bug-4 tube with exact geodesics (the default heat method: the known failure below)
     const sc::Mesh t = open_tube();
     cases.push_back({"open_tube_boundary_exact_geodesics", "", "", t, moved(t), {"-n", "40", "-g", "exact"}, ""});
+    // our heat method keeps the diagonal of a nearly cocircular quad on both copies (flip tolerance)
+    cases.push_back({"open_tube_boundary_fast_heat", "", "", t, moved(t), {"-n", "40", "-g", "fast-heat"}, ""});
   }
   {
     const sc::Mesh t = sc::procedural::articulated_tube(6, 6, 0.3, -0.4);  // 38 vertices < the default samples
