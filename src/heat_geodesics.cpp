@@ -34,10 +34,12 @@ using SpMat = Eigen::SparseMatrix<double>;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 /// Heat right-hand side at the source: 2^800 (u <= rhs / vertex area, far below DBL_MAX).
 const double kHeatScale = std::ldexp(1.0, 800);
-/// |heat| below this on a corner of a face: the face's gradient is taken from a fallback level
-/// (normal doubles keep full precision down to 2.2e-308; keep a margin for the differences).
-/// Negative heat is not a failure: a Laplacian with negative weights (no flips, or slivers at a
-/// boundary no flip can change) gives some, and the normalized gradient is still defined.
+/// Heat below this (or negative) on a corner of a face: the face's gradient is taken from a
+/// fallback level (normal doubles keep full precision down to 2.2e-308; keep a margin for the
+/// differences). Negative heat only comes from a Laplacian with negative weights (no flips, or
+/// slivers at a boundary that no flip can change): far from the source such heat oscillates in
+/// sign and its gradient direction is noise (measured: using it anyway, the no-flips mode's error
+/// vs exact grew from 0.028 to 0.43 on cat0-5k), so it is treated like underflow.
 constexpr double kMinHeat = 1e-290;
 
 inline int next_he(int h) { return h - h % 3 + (h % 3 + 1) % 3; }
@@ -585,7 +587,7 @@ struct HeatGeodesics::Impl {
       const double* u1 = &u[static_cast<size_t>(fv[3 * f + 1]) * K];
       const double* u2 = &u[static_cast<size_t>(fv[3 * f + 2]) * K];
       for (size_t r = 0; r < K; ++r) {
-        if (!(std::min({std::abs(u0[r]), std::abs(u1[r]), std::abs(u2[r])}) >= kMinHeat)) {
+        if (!(std::min({u0[r], u1[r], u2[r]}) >= kMinHeat)) {
           underflow[r].push_back(f);
           continue;
         }
@@ -604,7 +606,7 @@ struct HeatGeodesics::Impl {
         for (int f : left) {
           const double a0 = u1[static_cast<size_t>(fv[3 * f])], a1 = u1[static_cast<size_t>(fv[3 * f + 1])],
                        a2 = u1[static_cast<size_t>(fv[3 * f + 2])];
-          if (!(std::min({std::abs(a0), std::abs(a1), std::abs(a2)}) >= kMinHeat)) {
+          if (!(std::min({a0, a1, a2}) >= kMinHeat)) {
             still.push_back(f);
             continue;
           }
@@ -615,7 +617,7 @@ struct HeatGeodesics::Impl {
       if (!left.empty()) {
         std::ostringstream msg;
         msg << "heat geodesics: the heat from source vertex " << comp.global_vertex[static_cast<size_t>(src[r])]
-            << " is below " << kMinHeat << " in magnitude (or not finite) on " << left.size() << " of " << comp.nf
+            << " is below " << kMinHeat << " (or negative, or not finite) on " << left.size() << " of " << comp.nf
             << " faces even at t = " << comp.t * std::pow(options.fallback_time_multiplier, options.max_fallback_levels)
             << " (mean input edge)^2 (max_fallback_levels = " << options.max_fallback_levels << "), e.g. mesh face "
             << comp.global_face[static_cast<size_t>(left[0])];

@@ -124,13 +124,21 @@ TEST_CASE("heat geodesics: TOSCA cat0 (5k) against exact", "[heat_geodesics][dat
   const GeodesicSolver exact(m, GeodesicMethod::Exact);
   const GeodesicSolver cgal(m, GeodesicMethod::HeatIntrinsicDelaunay);
   const HeatGeodesics ours(m);
+  HeatGeodesicsOptions no_flips;
+  no_flips.intrinsic_delaunay = false;
+  const HeatGeodesics plain(m, no_flips);
   for (int s : {0, 2500}) {
     const Eigen::VectorXd e = exact.distances_from(s);
     const double rel = relative_mean_error(ours.distances_from(s), e);
     const double rel_cgal = relative_mean_error(cgal.distances_from(s), e);
-    INFO("source " << s << ": ours vs exact " << rel << ", CGAL heat (intrinsic Delaunay) vs exact " << rel_cgal);
+    const double rel_plain = relative_mean_error(plain.distances_from(s), e);
+    INFO("source " << s << ": ours vs exact " << rel << ", CGAL heat (intrinsic Delaunay) vs exact " << rel_cgal
+                   << ", ours without flips " << rel_plain);
     CHECK(rel < 0.03);
     CHECK(rel < 1.1 * rel_cgal + 1e-3);
+    // without flips the far heat turns negative on some faces; their direction must come from the
+    // fallback level (measured 0.028 with it, 0.43 when negative heat was used as it is)
+    CHECK(rel_plain < 0.06);
   }
 }
 

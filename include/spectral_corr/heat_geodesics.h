@@ -24,7 +24,7 @@
 /// reaches 0 after ~700 edges (CGAL's Heat_method_3 then returns NaN: docs/robustness.md bugs 4
 /// and 6). Here the heat right-hand side is 2^800 instead of 1 (the LDLT sweeps of an M-matrix
 /// do not cancel, so the values keep their relative precision and the normalized gradient is
-/// scale-free), which doubles the representable range; faces where |u| still falls below 1e-290
+/// scale-free), which doubles the representable range; faces where u still falls below 1e-290
 /// take their gradient direction from a heat solve at a larger time step (factored on first
 /// need), up to max_fallback_levels times.
 
