@@ -9,24 +9,27 @@
 ///  2. mollifies the lengths (Sharp & Crane 2020, §4.5: add the least uniform ε so that every
 ///     triangle satisfies l_i + l_j >= l_k + δ), which makes degenerate input faces usable;
 ///  3. flips edges on the intrinsic lengths until every interior edge is locally Delaunay
-///     (cot α + cot β >= -tolerance). Only lengths and connectivity are tracked: the heat method
-///     runs entirely on the intrinsic triangulation (same vertex set, so distances at vertices
-///     are directly the mesh's), which needs no signposts or common subdivision;
+///     (cot α + cot β >= -tolerance; the tolerance gives a rigidly moved copy the same
+///     triangulation, which CGAL's is not: docs/robustness.md bug 4). Only lengths and
+///     connectivity are tracked: the heat method runs entirely on the intrinsic triangulation
+///     (same vertex set, so distances at vertices are directly the mesh's), which needs no
+///     signposts or common subdivision;
 ///  4. builds the intrinsic cotan Laplacian L, the lumped mass M (a third of the intrinsic
 ///     triangle areas), and per intrinsic triangle the gradient coefficients in a 2D layout made
 ///     from its three edge lengths;
-///  5. factors M + t L (t = time_factor · h², h = mean intrinsic edge length) and L with one vertex pinned
-///     (SimplicialLDLT).
+///  5. factors M + t L (t = time_factor · h², h = mean intrinsic edge length) and L with one
+///     vertex pinned (SimplicialLDLT).
 /// A query is then: one heat solve, one pass over the faces (normalized gradient, divergence),
 /// one Poisson solve; a block of sources shares each sweep over the factors.
 ///
 /// Heat underflow: far from the source the heat u decays by about e^-1 per edge (at t = h²) and
-/// reaches 0 after ~700 edges (CGAL's Heat_method_3 then returns NaN: docs/robustness.md bugs 4
-/// and 6). Here the heat right-hand side is 2^800 instead of 1 (the LDLT sweeps of an M-matrix
-/// do not cancel, so the values keep their relative precision and the normalized gradient is
-/// scale-free), which doubles the representable range; faces where u still falls below 1e-290
-/// take their gradient direction from a heat solve at a larger time step (factored on first
-/// need), up to max_fallback_levels times.
+/// reaches 0 after ~700 edges (CGAL's Heat_method_3 then returns NaN: docs/robustness.md bug 6,
+/// a 210k-vertex mesh). Here the heat right-hand side is 2^800 instead of 1 (the LDLT sweeps of
+/// an M-matrix do not cancel, so the values keep their relative precision, and the normalized
+/// gradient is scale-free), which doubles the representable range; faces where u still falls
+/// below 1e-290 (or is negative: only with negative cotan weights) take their gradient direction
+/// from a heat solve at a larger time step (factored on first need), up to max_fallback_levels
+/// times.
 
 #include <spectral_corr/types.h>
 
