@@ -99,7 +99,8 @@ void bench_mesh(const std::string& path, int runs, int num_sources, int exact_so
   std::fflush(stdout);
   std::vector<int> sources, exact_src;
   for (int i = 0; i < num_sources; ++i) sources.push_back(static_cast<int>((static_cast<long>(i) * 7919 + 11) % nv));
-  for (int i = 0; i < exact_sources; ++i) exact_src.push_back(static_cast<int>((static_cast<long>(i) * 104729 + 3) % nv));
+  for (int i = 0; i < exact_sources; ++i)
+    exact_src.push_back(static_cast<int>((static_cast<long>(i) * 104729 + 3) % nv));
 
   std::vector<Method> methods;
   std::vector<std::shared_ptr<void>> keep;  // the solvers

@@ -479,8 +479,9 @@ struct HeatGeodesics::Impl {
       double eps = 0;
       for (int f = 0; f < nf; ++f)
         for (int k = 0; k < 3; ++k) {
-          const double lk = tri.len[static_cast<size_t>(3 * f + k)], li = tri.len[static_cast<size_t>(3 * f + (k + 1) % 3)],
-                       lj = tri.len[static_cast<size_t>(3 * f + (k + 2) % 3)];
+          const double lk = tri.len[static_cast<size_t>(3 * f + k)];
+          const double li = tri.len[static_cast<size_t>(3 * f + (k + 1) % 3)];
+          const double lj = tri.len[static_cast<size_t>(3 * f + (k + 2) % 3)];
           eps = std::max(eps, delta - (li + lj - lk));
         }
       if (eps > 0)
@@ -601,7 +602,8 @@ struct HeatGeodesics::Impl {
       std::vector<double> u1(nv);
       std::vector<int>& left = underflow[r];
       for (int level = 1; level <= options.max_fallback_levels && !left.empty(); ++level) {
-        comp.level(level, options.fallback_time_multiplier).solve_point_sources(src + r, 1, kHeatScale, u1.data(), work);
+        const Factor& fallback = comp.level(level, options.fallback_time_multiplier);
+        fallback.solve_point_sources(src + r, 1, kHeatScale, u1.data(), work);
         std::vector<int> still;
         for (int f : left) {
           const double a0 = u1[static_cast<size_t>(fv[3 * f])], a1 = u1[static_cast<size_t>(fv[3 * f + 1])],
@@ -656,7 +658,8 @@ HeatGeodesics::HeatGeodesics(const Mesh& mesh, const HeatGeodesicsOptions& optio
     throw InvalidInputError("heat geodesics: time_factor = " + std::to_string(options.time_factor) + " must be > 0");
   if (!(options.fallback_time_multiplier > 1) || options.max_fallback_levels < 0)
     throw InvalidInputError("heat geodesics: fallback_time_multiplier = " +
-                            std::to_string(options.fallback_time_multiplier) + " must be > 1 and max_fallback_levels = " +
+                            std::to_string(options.fallback_time_multiplier) +
+                            " must be > 1 and max_fallback_levels = " +
                             std::to_string(options.max_fallback_levels) + " >= 0");
   if (!(options.mollify_factor >= 0) || !(options.delaunay_tolerance >= 0))
     throw InvalidInputError("heat geodesics: mollify_factor and delaunay_tolerance must be >= 0");
@@ -729,8 +732,9 @@ Eigen::MatrixXd HeatGeodesics::distances_from(const std::vector<int>& sources, i
     const Block& blk = blocks[static_cast<size_t>(bi)];
     const auto row0 = static_cast<Eigen::Index>(blk.begin);
     const auto cnt = static_cast<Eigen::Index>(blk.count);
-    const bool covers_all = blk.component >= 0 &&
-                            static_cast<Eigen::Index>(im.components[static_cast<size_t>(blk.component)]->nv) == im.num_vertices;
+    const bool covers_all =
+        blk.component >= 0 &&
+        static_cast<Eigen::Index>(im.components[static_cast<size_t>(blk.component)]->nv) == im.num_vertices;
     if (!covers_all) D.middleRows(row0, cnt).setConstant(kInf);
     for (Eigen::Index r = 0; r < cnt; ++r) D(row0 + r, sources[blk.begin + static_cast<size_t>(r)]) = 0.0;
     if (blk.component < 0) return;
