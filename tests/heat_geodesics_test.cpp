@@ -295,4 +295,18 @@ TEST_CASE("heat geodesics: no underflow failure on long strips", "[heat_geodesic
     CHECK(solver.num_fallback_solves() == 1);
     CHECK(relative_mean_error(d, e) < 0.01);
   }
+  // concurrent queries that all need the fallback level, before it exists: built once, under a
+  // lock; the rows equal single queries
+  {
+    const Mesh m = procedural::grid(4000, 2, 3999.0, 1.0);
+    HeatGeodesicsOptions o;
+    o.block_size = 1;
+    const HeatGeodesics solver(m, o);
+    const std::vector<int> sources = {0, 1, 4000, 4001, 2, 3};
+    const Eigen::MatrixXd D = solver.distances_from(sources, 2);
+    CHECK(solver.num_fallback_solves() == 6);
+    for (size_t i = 0; i < sources.size(); ++i)
+      CHECK((D.row(static_cast<Eigen::Index>(i)).transpose() - solver.distances_from(sources[i])).cwiseAbs().maxCoeff() <
+            1e-12);
+  }
 }
