@@ -29,7 +29,7 @@ namespace spectral_corr {
 struct ZoomOutOptions {
   int initial_size = 20;  ///< basis size of the first functional map
   int final_size = 120;   ///< basis size of the last one (clamped to both bases' sizes); 0 = no refinement
-  int step = 10;          ///< basis growth per iteration
+  int step = 5;           ///< basis growth per iteration
   /// Source vertices (a fixed pseudo-random subset) that fit C and move in the intermediate
   /// iterations; every vertex moves in the last one. 0 = all. The fit is a least-squares problem
   /// with a few hundred unknowns per column, so a few thousand rows determine it.
