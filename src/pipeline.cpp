@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <algorithm>
 #include <memory>
 
 namespace spectral_corr {
@@ -50,21 +51,42 @@ std::string describe_options(const PipelineOptions& o) {
          " seed=" + std::to_string(o.seed);
 }
 
+PreparedShape prepare_shape(const Mesh& mesh, const PipelineOptions& options, const std::string& where) {
+  const auto t0 = std::chrono::steady_clock::now();
+  validate_mesh(mesh, where);
+  auto solver = std::make_shared<const GeodesicSolver>(mesh, options.geodesics);
+  const double setup = detail::seconds_since(t0);
+  PreparedShape out = prepare_shape_with<GeodesicSolver>(mesh, std::move(solver), options);
+  out.setup_seconds = setup;
+  return out;
+}
+
+MatchResult match_prepared(const PreparedShape& src, const PreparedShape& dst, const PipelineOptions& options) {
+  return match_prepared_with(src, dst, options);
+}
+
+MatchResult match_prepared(PreparedShape&& src, PreparedShape&& dst, const PipelineOptions& options) {
+  return match_prepared_with(std::move(src), std::move(dst), options);
+}
+
 MatchResult match(const Mesh& src, const Mesh& dst, const PipelineOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   validate_mesh(src, "source mesh");
   validate_mesh(dst, "target mesh");
-  if (options.progress) options.progress("building geodesic solvers (" + to_string(options.geodesics) + ")");
-  // The two factorizations are independent: build them side by side when threads allow.
-  std::unique_ptr<GeodesicSolver> src_solver, dst_solver;
+  if (options.progress)
+    options.progress("building geodesic solvers (" + to_string(options.geodesics) + "), sampling base vertices");
+  // The two shapes are independent: prepare them side by side when threads allow.
+  PreparedShape S, T;
   parallel_invoke(
-      resolve_threads(options.threads) >= 2,
-      [&] { src_solver = std::make_unique<GeodesicSolver>(src, options.geodesics); },
-      [&] { dst_solver = std::make_unique<GeodesicSolver>(dst, options.geodesics); });
-  const double setup = detail::seconds_since(t0);
-  MatchResult result = match_with(src, *src_solver, dst, *dst_solver, options);
+      resolve_threads(options.threads) >= 2, [&] { S = prepare_shape(src, options, "source mesh"); },
+      [&] { T = prepare_shape(dst, options, "target mesh"); });
+  const double setup = std::max(S.setup_seconds, T.setup_seconds);
+  const double sampling = std::max(S.sampling_seconds, T.sampling_seconds);
+  const double prepared = detail::seconds_since(t0);
+  MatchResult result = match_prepared(std::move(S), std::move(T), options);
   result.timings.geodesic_setup = setup;
-  result.timings.total += setup;
+  result.timings.sampling = sampling;
+  result.timings.total += prepared;
   return result;
 }
 

@@ -5,6 +5,7 @@
 #include <spectral_corr/procedural_meshes.h>
 
 #include <catch2/catch.hpp>
+#include <limits>
 #include <random>
 
 #include "test_helpers.h"
@@ -76,6 +77,59 @@ TEST_CASE("the pipeline is deterministic and does not depend on the thread count
   const MatchResult r2 = match(a, b, o);
   CHECK((r1.map.array() == r2.map.array()).all());
   CHECK(r1.base_dst == r2.base_dst);
+}
+
+TEST_CASE("prepare_shape + match_prepared gives match()'s result, and a prepared shape serves many pairs",
+          "[pipeline][prepared]") {
+  const Mesh a = procedural::articulated_blob(3, 0.3, -0.2);
+  const Mesh b = procedural::articulated_blob(3, -0.5, 0.4);
+  PipelineOptions o = small_options();
+  o.num_samples = 60;
+  const MatchResult whole = match(a, b, o);
+  const PreparedShape A = prepare_shape(a, o, "a"), B = prepare_shape(b, o, "b");
+  const Eigen::MatrixXd rows_before = A.sampling.distances;
+  for (int run = 0; run < 2; ++run) {  // the shapes are only read: the second run gives the same
+    const MatchResult r = match_prepared(A, B, o);
+    CHECK((r.map.array() == whole.map.array()).all());
+    CHECK(r.base_src == whole.base_src);
+    CHECK(r.base_dst == whole.base_dst);
+    CHECK(r.base_score == whole.base_score);
+    CHECK(r.warnings == whole.warnings);
+    CHECK(r.chosen_hypothesis == whole.chosen_hypothesis);
+  }
+  CHECK((A.sampling.distances.array() == rows_before.array()).all());
+  // the reverse pair from the same prepared shapes equals match(b, a)
+  CHECK((match_prepared(B, A, o).map.array() == match(b, a, o).map.array()).all());
+  // consuming the shapes (rows freed mid-run) gives the same map too
+  PreparedShape A2 = A, B2 = B;
+  CHECK((match_prepared(std::move(A2), std::move(B2), o).map.array() == whole.map.array()).all());
+}
+
+TEST_CASE("prepare_shape: the per-shape results, and clear errors", "[pipeline][prepared]") {
+  const Mesh a = procedural::articulated_blob(3, 0.3, -0.2);
+  PipelineOptions o = small_options();
+  o.num_samples = 40;
+  const PreparedShape A = prepare_shape(a, o);
+  CHECK(A.sampling.base_vertices.size() == 40);
+  CHECK(A.sampling.distances.rows() == 40);
+  CHECK(A.sampling.distances.cols() == a.num_vertices());
+  CHECK(A.embedding.distances.rows() == 40);
+  CHECK(A.embedding.mds.points.cols() == 3);
+  CHECK(A.normals.rows() == a.num_vertices());
+  CHECK(A.unit == Approx(std::sqrt(surface_area(a))));
+  CHECK(A.components.pieces == 1);
+  REQUIRE(A.solver);
+  CHECK(A.solver->num_vertices() == a.num_vertices());
+  // a target without its solver cannot be refined: a clear error, not a crash
+  PreparedShape no_solver = A;
+  no_solver.solver.reset();
+  CHECK_THROWS_WITH(match_prepared(A, no_solver, o), Catch::Contains("no geodesic solver"));
+  o.refinement.iterations = 0;
+  CHECK_NOTHROW(match_prepared(A, no_solver, o));
+  Mesh bad = a;
+  bad.V(0, 0) = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_AS(prepare_shape(bad, o, "bad.off"), InvalidInputError);
+  CHECK_THROWS_WITH(prepare_shape(bad, o, "bad.off"), Catch::Contains("bad.off"));
 }
 
 TEST_CASE("TOSCA 5k regression pairs: correct, not flipped, accurate", "[pipeline][data]") {

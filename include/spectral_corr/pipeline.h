@@ -6,7 +6,10 @@
 /// with the source's symmetries (symmetry.h) → choose (selection.h) → refine the anchors
 /// (refinement.h) → dense map (dense_map.h).
 ///
-/// `match()` runs it with the CGAL geodesic solver chosen in the options. `match_with()` is the
+/// Each shape's own work (solver, sampling, MDS, normals: prepared_shape.h) is split from the work
+/// on the pair: `prepare_shape()` once per shape, then `match_prepared()` for every pair it is in
+/// (the batch CLI, match_many.h). `match()` is exactly prepare_shape() of both plus
+/// match_prepared(), with the CGAL geodesic solver chosen in the options. `match_with()` is the
 /// same pipeline over any geodesic solver type (compile-time swap: a test double, another library).
 /// This file only wires: every computation lives in a stage header with its own options.
 
@@ -18,6 +21,7 @@
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/geodesics.h>
 #include <spectral_corr/mesh_checks.h>
+#include <spectral_corr/prepared_shape.h>
 #include <spectral_corr/reassignment.h>
 #include <spectral_corr/refinement.h>
 #include <spectral_corr/sampling.h>
@@ -29,6 +33,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <string>
 #include <utility>
@@ -154,77 +159,92 @@ inline double length_unit(const Mesh& mesh) {
   return std::sqrt(area);
 }
 
-/// \brief Even sampling of both shapes, each restricted to its largest component, side by side
-/// when threads allow; fills the sample counts, radii and warnings of \p out.
-/// \throw InvalidInputError when a shape gets fewer than 4 base vertices
+/// \brief The per-pair side of the two samplings: the warnings (components of each shape, a
+/// sample count above a shape's usable vertices), the sample counts and radii of \p out.
+/// \throw InvalidInputError when a shape has fewer than 4 base vertices
 template <class Solver>
-std::pair<Sampling, Sampling> sample_both(const Mesh& src, const Solver& src_solver, const Mesh& dst,
-                                          const Solver& dst_solver, const PipelineOptions& o, MatchResult& out) {
-  const Eigen::VectorXi src_mask = largest_component_mask(src, "source mesh", out.warnings);
-  const Eigen::VectorXi dst_mask = largest_component_mask(dst, "target mesh", out.warnings);
-  const Eigen::Index usable = std::min(src_mask.sum(), dst_mask.sum());
+void report_samplings(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                      const PipelineOptions& o, MatchResult& out) {
+  warn_components(src.components, "source mesh", out.warnings);
+  warn_components(dst.components, "target mesh", out.warnings);
+  const Eigen::Index usable = std::min(src.components.mask.sum(), dst.components.mask.sum());
   if (o.radius_factor <= 0 && o.num_samples > usable)
     out.warnings.push_back("requested " + std::to_string(o.num_samples) + " samples but a mesh has only " +
                            std::to_string(usable) + " usable vertices: using " + std::to_string(usable));
-  Sampling S, T;
-  parallel_invoke(
-      resolve_threads(o.threads) >= 2,
-      [&] { S = even_sampling(src_solver, sampling_options(o, length_unit(src)), src_mask); },
-      [&] { T = even_sampling(dst_solver, sampling_options(o, length_unit(dst)), dst_mask); });
-  out.num_src_samples = static_cast<int>(S.base_vertices.size());
-  out.num_dst_samples = static_cast<int>(T.base_vertices.size());
-  out.src_radius = S.radius;
-  out.dst_radius = T.radius;
+  out.num_src_samples = static_cast<int>(src.sampling.base_vertices.size());
+  out.num_dst_samples = static_cast<int>(dst.sampling.base_vertices.size());
+  out.src_radius = src.sampling.radius;
+  out.dst_radius = dst.sampling.radius;
   if (out.num_src_samples < 4 || out.num_dst_samples < 4)
     throw InvalidInputError("match: fewer than 4 base vertices (source " + std::to_string(out.num_src_samples) +
                             ", target " + std::to_string(out.num_dst_samples) + "): mesh too small");
-  return {std::move(S), std::move(T)};
 }
 
-}  // namespace detail
+/// \brief Steps 6 and 7 of the pipeline: refine the anchors of the chosen solution, then extend
+/// them to the dense map; \p release_rows is called once the anchors hold every sampling row
+/// still needed. Fills map, base pairs and their timings in \p out.
+template <class Solver, class ReleaseRows>
+void refine_and_extend(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                       const BaseAssignment& chosen, const BaseEmbedding& E, const PipelineOptions& o, int threads,
+                       ReleaseRows&& release_rows, MatchResult& out) {
+  using clock = std::chrono::steady_clock;
+  // 6. Anchor refinement: move the target anchors off the base-vertex grid (refinement.h).
+  auto t0 = clock::now();
+  const Sampling &S = src.sampling, &T = dst.sampling;
+  const double dst_radius = T.radius * E.scale;  // in source units
+  MatchedAnchors anchors = matched_anchors(chosen.src, chosen.dst, S.base_vertices, S.distances, T.base_vertices,
+                                           T.distances, E.scale);
+  release_rows();  // every row still needed is in `anchors` now
+  if (o.refinement.iterations > 0) {
+    if (!dst.solver)
+      throw InvalidInputError("match_prepared: the target shape has no geodesic solver (anchor refinement needs one)");
+    anchors = refine_anchors(std::move(anchors), *dst.solver, E.scale, dst_radius, o.refinement, threads, o.progress);
+  }
+  out.base_src = anchors.src_vertex;
+  out.base_dst = anchors.dst_vertex;
+  out.base_score = chosen.score;
+  out.timings.refinement = seconds_since(t0);
 
-/// \brief The full pipeline over caller-provided geodesic solvers.
-/// \tparam Solver  `Eigen::VectorXd distances_from(int) const`, `Eigen::Index num_vertices() const`;
-///                 distances_from is called from several threads at once on the same solver, so it
-///                 must be thread-safe (GeodesicSolver is)
-/// \pre both meshes pass validate_mesh; solvers were built on them
-/// \throw InvalidInputError, SolverError
-template <class Solver>
-MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& dst, const Solver& dst_solver,
-                       const PipelineOptions& o) {
+  // 7. Dense extension from the refined anchors.
+  t0 = clock::now();
+  if (o.progress) o.progress("dense map");
+  out.map = dense_map(anchors.src_rows, anchors.dst_rows, dst_radius, o.dense, threads);
+  out.timings.dense = seconds_since(t0);
+}
+
+/// match_prepared_with(), calling \p release_rows once the samplings' rows are no longer read.
+template <class Solver, class ReleaseRows>
+MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                                const PipelineOptions& o, ReleaseRows&& release_rows) {
   using clock = std::chrono::steady_clock;
   const auto t_start = clock::now();
   MatchResult out;
   auto say = [&](const std::string& s) {
     if (o.progress) o.progress(s);
   };
-  const double src_unit = detail::length_unit(src), dst_unit = detail::length_unit(dst);
+  const double src_unit = src.unit;
   const int threads = resolve_threads(o.threads);
 
-  // 1. Even sampling on both shapes (side by side: they are independent).
-  auto t0 = clock::now();
-  say("sampling base vertices");
-  std::pair<Sampling, Sampling> samples = detail::sample_both(src, src_solver, dst, dst_solver, o, out);
-  const Sampling &S = samples.first, &T = samples.second;
-  out.timings.sampling = detail::seconds_since(t0);
+  // 1. Even sampling on both shapes: done per shape (prepare_shape); here its counts and warnings.
+  report_samplings(src, dst, o, out);
+  const Sampling &S = src.sampling, &T = dst.sampling;
 
-  // 2. MDS embeddings of the base-to-base distances and their alignment hypotheses.
-  t0 = clock::now();
-  say("embedding (MDS) and alignment");
-  const BaseEmbedding E = embed_and_align(S, T, src_unit, dst_unit, o.alignment, o.geodesic_scale);
-  out.timings.embedding = detail::seconds_since(t0);
+  // 2. MDS embeddings of the base-to-base distances (per shape) and their alignment hypotheses.
+  auto t0 = clock::now();
+  say("alignment of the MDS embeddings");
+  const BaseEmbedding E =
+      align_base_embeddings(src.embedding, dst.embedding, src_unit, dst.unit, o.alignment, o.geodesic_scale);
+  out.timings.embedding = seconds_since(t0);
 
   // 3. Solve each alignment hypothesis, improve it by reassignment, then by orientation.
   t0 = clock::now();
   // c and the locality bound are relative to the mean of the two radii, in source units
   const AffinityParameters params = resolve_affinity(o.affinity, 0.5 * (S.radius + T.radius * E.scale));
-  const Eigen::MatrixXd src_normals = vertex_normals(src), dst_normals = vertex_normals(dst);
-  const SampledShape src_shape{src, S.base_vertices, E.src_distances, src_normals};
-  const SampledShape dst_shape{dst, T.base_vertices, E.dst_distances, dst_normals};
+  const SampledShape src_shape{src.mesh, S.base_vertices, E.src_distances, src.normals};
+  const SampledShape dst_shape{dst.mesh, T.base_vertices, E.dst_distances, dst.normals};
   std::vector<SpectralSolution> solutions;
   auto solve_batch = [&](const std::vector<CandidateSet>& sets, std::vector<HypothesisReport> reports) {
-    detail::solve_hypotheses(sets, std::move(reports), src_shape, dst_shape, params, o, src_unit, threads, out,
-                             solutions);
+    solve_hypotheses(sets, std::move(reports), src_shape, dst_shape, params, o, src_unit, threads, out, solutions);
   };
   auto scores = [&] {
     std::vector<SolutionScore> s;
@@ -268,33 +288,104 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
     out.warnings.push_back("the most consistent solution reverses orientation and no orientation-preserving one "
                            "is close: the map may be left/right flipped");
   out.chosen_hypothesis = static_cast<int>(choice.chosen);
-  const BaseAssignment& chosen = solutions[choice.chosen].assignment;
-  out.timings.assignment = detail::seconds_since(t0);
+  out.timings.assignment = seconds_since(t0);
 
-  // 6. Anchor refinement: move the target anchors off the base-vertex grid (refinement.h).
-  t0 = clock::now();
-  const double dst_radius = T.radius * E.scale;  // in source units
-  MatchedAnchors anchors = matched_anchors(chosen.src, chosen.dst, S.base_vertices, S.distances, T.base_vertices,
-                                           T.distances, E.scale);
-  samples.first.distances.resize(0, 0);  // every row still needed is in `anchors` now
-  samples.second.distances.resize(0, 0);
-  anchors = refine_anchors(std::move(anchors), dst_solver, E.scale, dst_radius, o.refinement, threads, o.progress);
-  out.base_src = anchors.src_vertex;
-  out.base_dst = anchors.dst_vertex;
-  out.base_score = chosen.score;
-  out.timings.refinement = detail::seconds_since(t0);
-
-  // 7. Dense extension from the refined anchors.
-  t0 = clock::now();
-  say("dense map");
-  out.map = dense_map(anchors.src_rows, anchors.dst_rows, dst_radius, o.dense, threads);
-  out.timings.dense = detail::seconds_since(t0);
-  out.timings.total = detail::seconds_since(t_start);
+  // 6-7. Anchor refinement, then the dense map.
+  refine_and_extend(src, dst, solutions[choice.chosen].assignment, E, o, threads, release_rows, out);
+  out.timings.total = seconds_since(t_start);
   return out;
 }
 
-/// \brief Match two meshes with the CGAL geodesic solver selected by options.geodesics.
-/// Validates both meshes first (validate_mesh) and builds one solver per mesh.
+}  // namespace detail
+
+/// \brief One shape's own work over a caller-provided geodesic solver: length unit, largest
+/// component, even sampling (with its geodesic rows), base-vertex embedding (MDS), normals.
+/// Nothing here depends on the shape it will be matched to.
+/// \param mesh    V #V by 3, F #F by 3
+/// \param solver  built on \p mesh (see match_with for the Solver concept); kept in the result
+/// \pre \p mesh passes validate_mesh
+/// \throw InvalidInputError (zero surface area, bad sampling options), SolverError
+template <class Solver>
+BasicPreparedShape<Solver> prepare_shape_with(Mesh mesh, std::shared_ptr<const Solver> solver,
+                                              const PipelineOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  BasicPreparedShape<Solver> out;
+  out.unit = detail::length_unit(mesh);
+  out.components = largest_component(mesh);
+  out.sampling = even_sampling(*solver, detail::sampling_options(o, out.unit), out.components.mask);
+  // fewer than 4 base vertices: match_prepared says so for the pair (naming both counts)
+  if (out.sampling.base_vertices.size() >= 4) out.embedding = embed_base_vertices(out.sampling);
+  out.normals = vertex_normals(mesh);
+  out.mesh = std::move(mesh);
+  out.solver = std::move(solver);
+  out.sampling_seconds = detail::seconds_since(t0);
+  return out;
+}
+
+/// \brief The per-pair part of the pipeline on two prepared shapes (prepare_shape_with): align,
+/// solve each hypothesis, improve, compose with the source's symmetries, choose, refine the
+/// anchors (with the target's solver), dense map. The shapes are only read, so one prepared shape
+/// may serve several pairs at once. timings.geodesic_setup and timings.sampling stay 0 (per-shape).
+/// \throw InvalidInputError (fewer than 4 base vertices; a target without solver when
+///        refinement is on), SolverError
+template <class Solver>
+MatchResult match_prepared_with(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                                const PipelineOptions& o) {
+  return detail::match_prepared_impl(src, dst, o, [] {});
+}
+
+/// \brief match_prepared_with() consuming both shapes: their sampling rows are freed as soon as
+/// the anchors hold the rows still needed (lower peak memory; match() and match_with() use it).
+template <class Solver>
+MatchResult match_prepared_with(BasicPreparedShape<Solver>&& src, BasicPreparedShape<Solver>&& dst,
+                                const PipelineOptions& o) {
+  return detail::match_prepared_impl(src, dst, o, [&] {
+    src.sampling.distances.resize(0, 0);
+    dst.sampling.distances.resize(0, 0);
+  });
+}
+
+/// \brief The full pipeline over caller-provided geodesic solvers: prepare_shape_with() for
+/// both shapes (side by side when threads allow), then match_prepared_with().
+/// \tparam Solver  `Eigen::VectorXd distances_from(int) const`, `Eigen::Index num_vertices() const`;
+///                 distances_from is called from several threads at once on the same solver, so it
+///                 must be thread-safe (GeodesicSolver is)
+/// \pre both meshes pass validate_mesh; solvers were built on them and outlive the call
+/// \throw InvalidInputError, SolverError
+template <class Solver>
+MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& dst, const Solver& dst_solver,
+                       const PipelineOptions& o) {
+  const auto t_start = std::chrono::steady_clock::now();
+  if (o.progress) o.progress("sampling base vertices");
+  // the solvers are the caller's: shared_ptrs that own nothing
+  BasicPreparedShape<Solver> S, T;
+  parallel_invoke(
+      resolve_threads(o.threads) >= 2,
+      [&] { S = prepare_shape_with(src, std::shared_ptr<const Solver>(std::shared_ptr<const Solver>(), &src_solver), o); },
+      [&] { T = prepare_shape_with(dst, std::shared_ptr<const Solver>(std::shared_ptr<const Solver>(), &dst_solver), o); });
+  const double sampling = detail::seconds_since(t_start);
+  MatchResult result = match_prepared_with(std::move(S), std::move(T), o);
+  result.timings.sampling = sampling;
+  result.timings.total += sampling;
+  return result;
+}
+
+/// \brief One shape's own work with the CGAL geodesic solver of options.geodesics: validates
+/// the mesh (validate_mesh), builds its solver (factorization), then prepare_shape_with().
+/// \param where  names the mesh in error messages (a file name, "source mesh")
+/// \throw InvalidInputError, SolverError
+PreparedShape prepare_shape(const Mesh& mesh, const PipelineOptions& options = {}, const std::string& where = "mesh");
+
+/// \brief match_prepared_with() on two shapes from prepare_shape(); neither is modified, so a
+/// prepared shape serves any number of pairs, also at the same time.
+MatchResult match_prepared(const PreparedShape& src, const PreparedShape& dst, const PipelineOptions& options = {});
+
+/// \brief As above, consuming the shapes (frees their sampling rows before refinement).
+MatchResult match_prepared(PreparedShape&& src, PreparedShape&& dst, const PipelineOptions& options = {});
+
+/// \brief Match two meshes with the CGAL geodesic solver selected by options.geodesics:
+/// validates both meshes, then prepare_shape() of each (side by side when threads allow), then
+/// match_prepared(). The map equals match_prepared(prepare_shape(src), prepare_shape(dst)).
 MatchResult match(const Mesh& src, const Mesh& dst, const PipelineOptions& options = {});
 
 }  // namespace spectral_corr

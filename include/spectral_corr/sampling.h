@@ -12,6 +12,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace spectral_corr {
@@ -143,15 +144,21 @@ inline double radius_for_sample_count(double area, int n) {
   return std::sqrt(2.0 * area / (std::sqrt(3.0) * std::max(1, n)));
 }
 
+/// The largest connected component of a mesh (by referenced vertices), see largest_component().
+struct ComponentMask {
+  Eigen::VectorXi mask;      ///< #V 0/1: 1 on the vertices of the largest component
+  int pieces = 1;            ///< components with at least one referenced vertex
+  Eigen::Index largest = 0;  ///< referenced vertices of the largest component (when pieces > 1)
+};
+
 /// \brief The vertices sampling may use: the largest connected component (by referenced
-/// vertices) as a #V 0/1 mask. When the mesh has more than one component, a warning naming
-/// \p name is appended to \p warnings.
-inline Eigen::VectorXi largest_component_mask(const Mesh& mesh, const std::string& name,
-                                              std::vector<std::string>& warnings) {
+/// vertices) as a #V 0/1 mask (all ones when the mesh is connected).
+inline ComponentMask largest_component(const Mesh& mesh) {
+  ComponentMask out;
   Eigen::VectorXi comp;
   const int n = connected_components(mesh, comp);
-  Eigen::VectorXi mask = Eigen::VectorXi::Ones(mesh.num_vertices());
-  if (n <= 1) return mask;
+  out.mask = Eigen::VectorXi::Ones(mesh.num_vertices());
+  if (n <= 1) return out;
   // count only referenced vertices: an unreferenced vertex is a component of its own
   Eigen::VectorXi used = Eigen::VectorXi::Zero(mesh.num_vertices());
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
@@ -161,14 +168,29 @@ inline Eigen::VectorXi largest_component_mask(const Mesh& mesh, const std::strin
     if (used(v)) ++size(comp(v));
   Eigen::Index biggest;
   size.maxCoeff(&biggest);
-  int pieces = 0;
-  for (int c = 0; c < n; ++c) pieces += size(c) > 0;
-  for (Eigen::Index v = 0; v < comp.size(); ++v) mask(v) = (comp(v) == biggest) ? 1 : 0;
-  if (pieces > 1)
-    warnings.push_back(name + " has " + std::to_string(pieces) +
-                       " connected components: sampling the largest (" + std::to_string(size(biggest)) +
+  out.pieces = 0;
+  for (int c = 0; c < n; ++c) out.pieces += size(c) > 0;
+  for (Eigen::Index v = 0; v < comp.size(); ++v) out.mask(v) = (comp(v) == biggest) ? 1 : 0;
+  out.largest = size(biggest);
+  return out;
+}
+
+/// \brief The warning for a mesh of several components (appended to \p warnings only then),
+/// naming the mesh \p name.
+inline void warn_components(const ComponentMask& c, const std::string& name, std::vector<std::string>& warnings) {
+  if (c.pieces > 1)
+    warnings.push_back(name + " has " + std::to_string(c.pieces) +
+                       " connected components: sampling the largest (" + std::to_string(c.largest) +
                        " vertices); vertices elsewhere are mapped through it only if reachable, else -1");
-  return mask;
+}
+
+/// \brief largest_component() as a mask; when the mesh has more than one component, a warning
+/// naming \p name is appended to \p warnings.
+inline Eigen::VectorXi largest_component_mask(const Mesh& mesh, const std::string& name,
+                                              std::vector<std::string>& warnings) {
+  ComponentMask c = largest_component(mesh);
+  warn_components(c, name, warnings);
+  return std::move(c.mask);
 }
 
 }  // namespace spectral_corr
