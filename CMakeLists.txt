@@ -69,7 +69,9 @@ add_library(spectral_corr
   src/mesh_checks.cpp
   src/geodesics_cgal.cpp
   src/knn_flann.cpp
-  src/pipeline.cpp)
+  src/pipeline.cpp
+  src/match_many.cpp
+  src/shape_cache.cpp)
 add_library(spectral_corr::spectral_corr ALIAS spectral_corr)
 target_link_libraries(spectral_corr
   PUBLIC spectral_corr_headers
@@ -78,6 +80,8 @@ if(TARGET CGAL::Eigen3_support)
   target_link_libraries(spectral_corr PRIVATE CGAL::Eigen3_support)
 endif()
 target_compile_options(spectral_corr PRIVATE -Wall -Wextra)
+# the shape cache records the library version of its writer (shape_cache.h)
+set_source_files_properties(src/shape_cache.cpp PROPERTIES COMPILE_DEFINITIONS SPECTRAL_CORR_VERSION="${PROJECT_VERSION}")
 set_target_properties(spectral_corr PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(SPECTRAL_CORR_SANITIZE)

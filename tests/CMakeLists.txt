@@ -51,6 +51,8 @@ sc_add_test(selection_test)
 sc_add_test(embedding_test)
 sc_add_test(reassignment_test)
 sc_add_test(symmetry_test)
+sc_add_test(shape_cache_test)
+sc_add_test(match_many_test)
 
 # find_package(spectral_corr) from an outside project against the installed tree
 add_test(NAME consumer_find_package

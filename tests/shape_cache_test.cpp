@@ -1,0 +1,116 @@
+// shape_cache.h: a prepared shape written and read back matches as before; a corrupt, truncated
+// or stale entry is an IoError saying why (never a wrong shape).
+#include <spectral_corr/map_io.h>
+#include <spectral_corr/pipeline.h>
+#include <spectral_corr/procedural_meshes.h>
+#include <spectral_corr/shape_cache.h>
+
+#include <catch2/catch.hpp>
+
+#include "test_files.h"
+
+#include <string>
+
+using namespace spectral_corr;
+
+namespace {
+PipelineOptions small_options() {
+  PipelineOptions o;
+  o.num_samples = 50;
+  o.threads = 2;
+  return o;
+}
+
+ShapeCacheKey key_for(const std::string& content, const PipelineOptions& o) {
+  return {content_hash(content), describe_shape_options(o)};
+}
+}  // namespace
+
+TEST_CASE("content_hash: equal bytes, equal hash; one changed byte, another hash", "[shape_cache]") {
+  const std::string a(1000, 'x');
+  std::string b = a;
+  CHECK(content_hash(a) == content_hash(b));
+  for (size_t i : {size_t(0), size_t(7), size_t(500), size_t(999)}) {
+    b = a;
+    b[i] = 'y';
+    CHECK(content_hash(a) != content_hash(b));
+  }
+  CHECK(content_hash(a) != content_hash(a.substr(1)));
+  CHECK(content_hash("") != content_hash(std::string(1, '\0')));
+}
+
+TEST_CASE("describe_shape_options names exactly the options of the per-shape work", "[shape_cache]") {
+  PipelineOptions o;
+  const std::string base = describe_shape_options(o);
+  PipelineOptions p = o;
+  p.candidates.k = 9;  // per pair only
+  p.refinement.iterations = 1;
+  p.threads = 1;
+  CHECK(describe_shape_options(p) == base);
+  for (int field = 0; field < 4; ++field) {
+    p = o;
+    if (field == 0) p.num_samples = 123;
+    if (field == 1) p.radius_factor = 0.05;
+    if (field == 2) p.seed = 3;
+    if (field == 3) p.geodesics = GeodesicMethod::Exact;
+    CHECK(describe_shape_options(p) != base);
+  }
+}
+
+TEST_CASE("a prepared shape read back from the cache gives the same map", "[shape_cache]") {
+  sc_test::TempDir dir("sc_shape_cache");
+  const PipelineOptions o = small_options();
+  const Mesh a = procedural::articulated_blob(3, 0.3, -0.2), b = procedural::articulated_blob(3, -0.5, 0.4);
+  const PreparedShape A = prepare_shape(a, o), B = prepare_shape(b, o);
+  const ShapeCacheKey ka = key_for("mesh a", o), kb = key_for("mesh b", o);
+  CHECK(shape_cache_file_name(ka) != shape_cache_file_name(kb));
+  save_prepared_shape(dir / "a", A, ka, {"a note"});
+  save_prepared_shape(dir / "b", B, kb);
+  CachedShape ca = load_prepared_shape(dir / "a", ka);
+  CachedShape cb = load_prepared_shape(dir / "b", kb);
+  CHECK(ca.notes == std::vector<std::string>{"a note"});
+  CHECK(cb.notes.empty());
+  CHECK_FALSE(ca.shape.solver);  // not stored: built again when needed
+  CHECK((ca.shape.sampling.distances.array() == A.sampling.distances.array()).all());
+  CHECK(ca.shape.sampling.base_vertices == A.sampling.base_vertices);
+  cb.shape.solver = std::make_shared<const GeodesicSolver>(cb.shape.mesh, o.geodesics);
+  const MatchResult direct = match_prepared(A, B, o), cached = match_prepared(ca.shape, cb.shape, o);
+  CHECK((direct.map.array() == cached.map.array()).all());
+  CHECK(direct.base_dst == cached.base_dst);
+  CHECK(direct.warnings == cached.warnings);
+}
+
+TEST_CASE("a corrupt, truncated or stale cache entry is rejected, saying why", "[shape_cache]") {
+  sc_test::TempDir dir("sc_shape_cache");
+  const PipelineOptions o = small_options();
+  const PreparedShape A = prepare_shape(procedural::articulated_blob(3, 0.3, -0.2), o);
+  const ShapeCacheKey key = key_for("mesh a", o);
+  const std::string path = dir / "a.scshape";
+  save_prepared_shape(path, A, key);
+  const std::string good = sc_test::read_file(path);
+  REQUIRE(good.size() > 10000);
+  CHECK_NOTHROW(load_prepared_shape(path, key));
+
+  auto rejected = [&](const std::string& bytes, const ShapeCacheKey& k, const std::string& why) {
+    sc_test::write_file(path, bytes);
+    CHECK_THROWS_AS(load_prepared_shape(path, k), IoError);
+    CHECK_THROWS_WITH(load_prepared_shape(path, k), Catch::Contains(why));
+  };
+  std::string flipped = good;
+  flipped[good.size() / 2] ^= 0x10;  // one bit in the distance rows
+  rejected(flipped, key, "corrupt");
+  rejected(good.substr(0, good.size() - 100), key, "truncated");
+  rejected(good.substr(0, 20), key, "truncated");
+  rejected(good + "x", key, "extra bytes");
+  rejected("not a cache file at all", key, "not a shape cache entry");
+  rejected("", key, "truncated");
+  // stale: another mesh content or other per-shape options than the entry was made for
+  rejected(good, key_for("mesh b", o), "another mesh");
+  PipelineOptions other = o;
+  other.num_samples = 51;
+  rejected(good, key_for("mesh a", other), "other options");
+  std::string old_format = good;
+  old_format[12] = static_cast<char>(shape_cache_format + 1);  // the u32 after magic and byte-order marker
+  rejected(old_format, key, "format");
+  CHECK_THROWS_WITH(load_prepared_shape(dir / "missing", key), Catch::Contains("cannot open"));
+}
