@@ -1,6 +1,6 @@
 find_package(CLI11 REQUIRED)
 
-add_executable(spectral_corr_cli spectral_corr.cpp)
+add_executable(spectral_corr_cli spectral_corr.cpp batch.cpp)
 set_target_properties(spectral_corr_cli PROPERTIES OUTPUT_NAME spectral_corr)
 target_link_libraries(spectral_corr_cli PRIVATE spectral_corr::spectral_corr CLI11::CLI11)
 target_compile_definitions(spectral_corr_cli PRIVATE SPECTRAL_CORR_VERSION="${PROJECT_VERSION}")

@@ -2,6 +2,9 @@
 // A thin layer: the flags are bound to the library's PipelineOptions fields (their defaults are
 // the library's), the output path is checked first, then spectral_corr::match runs and the map
 // is written atomically.
+#include "batch.h"
+#include "cli_common.h"
+
 #include <spectral_corr/spectral_corr.h>
 
 #include <CLI/CLI.hpp>
@@ -16,20 +19,13 @@ namespace sc = spectral_corr;
 
 namespace {
 
-// Exit codes (documented in --help).
-enum Exit : int { kOk = 0, kInternal = 1, kUsage = 2, kBadInput = 3, kSolver = 4, kOutput = 5 };
+using namespace sc_cli;
 
 // What the CLI adds to the library's options: files and output verbosity.
 struct CliArgs {
   std::string src, dst, map_path, base_map_path, viz_prefix;
   bool paper = false, quiet = false, verbose = false;
 };
-
-std::string fixed(double x, int digits = 3) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
-  return buf;
-}
 
 void add_file_options(CLI::App& app, CliArgs& a) {
   app.add_option("SRC", a.src, "source mesh (.off .obj .ply .stl, optionally .gz)")->required();
@@ -40,62 +36,6 @@ void add_file_options(CLI::App& app, CliArgs& a) {
   app.add_option("--base-map", a.base_map_path, "also write the sparse base map: 'src dst score' per line");
   app.add_option("--viz", a.viz_prefix,
                  "write PREFIX_src.ply and PREFIX_dst.ply colored through the map (open in MeshLab)");
-}
-
-void add_method_options(CLI::App& app, sc::PipelineOptions& o) {
-  app.add_option("-n,--samples", o.num_samples, "base vertices per shape")->check(CLI::Range(4, 100000))->capture_default_str();
-  app.add_option("-r,--radius", o.radius_factor, "sampling radius as a fraction of sqrt(surface area); overrides --samples")
-      ->check(CLI::Range(1e-4, 1.0));
-  app.add_option("-k,--k", o.candidates.k, "candidate targets per source base vertex")->check(CLI::Range(1, 50))->capture_default_str();
-  app.add_option("-c,--c", o.affinity.c_factor, "compatibility constant c as a multiple of the sampling radius")
-      ->check(CLI::Range(0.01, 100.0))->capture_default_str();
-  app.add_option("--relative-tolerance", o.affinity.relative_tolerance,
-                 "distance mismatch tolerated in M in proportion to distance (cut-off c + this * d)")
-      ->check(CLI::Range(0.0, 10.0))->capture_default_str();
-  app.add_flag_callback("--area-scale", [&o] { o.geodesic_scale = false; },
-                        "relative scale of the shapes from their surface areas instead of their mean geodesic distance");
-  app.add_option("--neighbourhood", o.affinity.neighbourhood_factor,
-                 "only base pairs closer than this many radii interact in M (0 = all; sparser M)")
-      ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
-  static const std::map<std::string, sc::GeodesicMethod> methods = {
-      {"heat", sc::GeodesicMethod::HeatIntrinsicDelaunay},
-      {"heat-direct", sc::GeodesicMethod::HeatDirect},
-      {"exact", sc::GeodesicMethod::Exact}};
-  app.add_option("-g,--geodesics", o.geodesics, "geodesic method")
-      ->transform(CLI::CheckedTransformer(methods))
-      ->option_text("heat|heat-direct|exact (default " + sc::to_string(o.geodesics) + ")");
-  app.add_option("--hypotheses", o.hypotheses, "alignment hypotheses carried through the assignment")
-      ->check(CLI::Range(1, 48))->capture_default_str();
-  app.add_option("--reassign", o.reassignment.rounds,
-                 "rounds of re-deriving each hypothesis's candidates from its own assignment (0 = the paper)")
-      ->check(CLI::Range(0, 20))->capture_default_str();
-  app.add_option("--orient-rounds", o.reassignment.orientation_rounds,
-                 "rounds of orientation-filtered reassignment (turn mixed maps into clean ones; 0 = off)")
-      ->check(CLI::Range(0, 20))->capture_default_str();
-  app.add_option("--symmetry-maps", o.symmetry.max_self_maps,
-                 "source self-maps (intrinsic symmetries) composed with the best solution as extra hypotheses (0 = off)")
-      ->check(CLI::Range(0, 20))->capture_default_str();
-  app.add_option("--self-alignments", o.symmetry.self_alignments,
-                 "self-alignment hypotheses solved to find the source's self-maps")
-      ->check(CLI::Range(1, 47))->capture_default_str();
-}
-
-void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
-  app.add_option("--refine", o.refinement.iterations, "anchor refinement rounds (each costs one geodesic solve per anchor)")
-      ->check(CLI::Range(0, 20))->capture_default_str();
-  app.add_option("--refine-neighbours", o.refinement.neighbours, "anchors voting for each refined anchor")
-      ->check(CLI::Range(3, 1000))->capture_default_str();
-  app.add_flag_callback("--refine-unweighted", [&o] { o.refinement.inverse_distance_weights = false; },
-                        "equal voter weights in the refinement");
-  app.add_option("--dense-anchors", o.dense.num_anchors, "nearest anchors in each vertex's geodesic signature")
-      ->check(CLI::Range(1, 1000))->capture_default_str();
-  app.add_option("--orient-neighbours", o.solve.orientation.neighbours, "anchors forming triangles in the orientation vote")
-      ->check(CLI::Range(2, 100))->capture_default_str();
-  app.add_option("--orient-skip", o.solve.orientation.skip, "nearest anchors skipped in the orientation vote")
-      ->check(CLI::Range(0, 100))->capture_default_str();
-  app.add_option("-s,--seed", o.seed, "seed of the sampling start vertex")->capture_default_str();
-  app.add_option("-t,--threads", o.threads, "worker threads (0 = all cores); results do not depend on it")
-      ->check(CLI::Range(0, 256))->capture_default_str();
 }
 
 void describe_app(CLI::App& app, CliArgs& a) {
@@ -144,10 +84,7 @@ std::string verbose_report(const sc::MatchResult& r) {
 // inputs and seed give a byte-identical file.
 std::vector<std::string> map_header(const CliArgs& a, const sc::Mesh& src, const sc::Mesh& dst,
                                     const sc::PipelineOptions& o) {
-  return {"spectral_corr " SPECTRAL_CORR_VERSION " dense map: line i = DST vertex of SRC vertex i (0-based, -1 unmatched)",
-          "src " + a.src + " (" + std::to_string(src.num_vertices()) + " vertices)",
-          "dst " + a.dst + " (" + std::to_string(dst.num_vertices()) + " vertices)",
-          "options " + sc::describe_options(o) + (a.paper ? " (--paper)" : "")};
+  return sc_cli::map_header(a.src, src.num_vertices(), a.dst, dst.num_vertices(), o, a.paper);
 }
 
 void write_outputs(const CliArgs& a, const sc::Mesh& src, const sc::Mesh& dst, const sc::MatchResult& r,
@@ -220,14 +157,16 @@ int run(const CliArgs& a, sc::PipelineOptions o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // `spectral_corr batch ...`: many pairs (batch.cpp). A mesh file cannot be called "batch":
+  // read_mesh needs an extension.
+  if (argc >= 2 && std::string(argv[1]) == "batch") return sc_cli::batch_main(argc - 1, argv + 1);
   CliArgs a;
   sc::PipelineOptions o;
   CLI::App app{
       "spectral_corr: dense point-to-point correspondence between two near-isometric triangle meshes\n"
       "by spectral assignment (Pan & Shapiro), with orientation-aware flip resolution.\n"};
   add_file_options(app, a);
-  add_method_options(app, o);
-  add_refinement_options(app, o);
+  add_all_method_options(app, o);
   describe_app(app, a);
   try {
     app.parse(argc, argv);

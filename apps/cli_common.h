@@ -1,0 +1,109 @@
+#pragma once
+// What the two commands of the spectral_corr CLI share (spectral_corr.cpp: one pair; batch.cpp:
+// many pairs): exit codes, the method's flags bound to PipelineOptions (one list, so both
+// commands accept the same method options with the library's defaults), and the map header.
+#include <spectral_corr/spectral_corr.h>
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace sc_cli {
+
+namespace sc = spectral_corr;
+
+// Exit codes (documented in --help).
+enum Exit : int { kOk = 0, kInternal = 1, kUsage = 2, kBadInput = 3, kSolver = 4, kOutput = 5, kPairsFailed = 6,
+                  kInterrupted = 130 };
+
+inline std::string fixed(double x, int digits = 3) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", digits, x);
+  return buf;
+}
+
+inline void add_method_options(CLI::App& app, sc::PipelineOptions& o) {
+  app.add_option("-n,--samples", o.num_samples, "base vertices per shape")->check(CLI::Range(4, 100000))->capture_default_str();
+  app.add_option("-r,--radius", o.radius_factor, "sampling radius as a fraction of sqrt(surface area); overrides --samples")
+      ->check(CLI::Range(1e-4, 1.0));
+  app.add_option("-k,--k", o.candidates.k, "candidate targets per source base vertex")->check(CLI::Range(1, 50))->capture_default_str();
+  app.add_option("-c,--c", o.affinity.c_factor, "compatibility constant c as a multiple of the sampling radius")
+      ->check(CLI::Range(0.01, 100.0))->capture_default_str();
+  app.add_option("--relative-tolerance", o.affinity.relative_tolerance,
+                 "distance mismatch tolerated in M in proportion to distance (cut-off c + this * d)")
+      ->check(CLI::Range(0.0, 10.0))->capture_default_str();
+  app.add_flag_callback("--area-scale", [&o] { o.geodesic_scale = false; },
+                        "relative scale of the shapes from their surface areas instead of their mean geodesic distance");
+  app.add_option("--neighbourhood", o.affinity.neighbourhood_factor,
+                 "only base pairs closer than this many radii interact in M (0 = all; sparser M)")
+      ->check(CLI::Range(0.0, 1000.0))->capture_default_str();
+  static const std::map<std::string, sc::GeodesicMethod> methods = {
+      {"heat", sc::GeodesicMethod::HeatIntrinsicDelaunay},
+      {"heat-direct", sc::GeodesicMethod::HeatDirect},
+      {"exact", sc::GeodesicMethod::Exact}};
+  app.add_option("-g,--geodesics", o.geodesics, "geodesic method")
+      ->transform(CLI::CheckedTransformer(methods))
+      ->option_text("heat|heat-direct|exact (default " + sc::to_string(o.geodesics) + ")");
+  app.add_option("--hypotheses", o.hypotheses, "alignment hypotheses carried through the assignment")
+      ->check(CLI::Range(1, 48))->capture_default_str();
+  app.add_option("--reassign", o.reassignment.rounds,
+                 "rounds of re-deriving each hypothesis's candidates from its own assignment (0 = the paper)")
+      ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--orient-rounds", o.reassignment.orientation_rounds,
+                 "rounds of orientation-filtered reassignment (turn mixed maps into clean ones; 0 = off)")
+      ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--symmetry-maps", o.symmetry.max_self_maps,
+                 "source self-maps (intrinsic symmetries) composed with the best solution as extra hypotheses (0 = off)")
+      ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--self-alignments", o.symmetry.self_alignments,
+                 "self-alignment hypotheses solved to find the source's self-maps")
+      ->check(CLI::Range(1, 47))->capture_default_str();
+}
+
+inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
+  app.add_option("--refine", o.refinement.iterations, "anchor refinement rounds (each costs one geodesic solve per anchor)")
+      ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--refine-neighbours", o.refinement.neighbours, "anchors voting for each refined anchor")
+      ->check(CLI::Range(3, 1000))->capture_default_str();
+  app.add_flag_callback("--refine-unweighted", [&o] { o.refinement.inverse_distance_weights = false; },
+                        "equal voter weights in the refinement");
+  app.add_option("--dense-anchors", o.dense.num_anchors, "nearest anchors in each vertex's geodesic signature")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option("--orient-neighbours", o.solve.orientation.neighbours, "anchors forming triangles in the orientation vote")
+      ->check(CLI::Range(2, 100))->capture_default_str();
+  app.add_option("--orient-skip", o.solve.orientation.skip, "nearest anchors skipped in the orientation vote")
+      ->check(CLI::Range(0, 100))->capture_default_str();
+  app.add_option("-s,--seed", o.seed, "seed of the sampling start vertex")->capture_default_str();
+  app.add_option("-t,--threads", o.threads, "worker threads (0 = all cores); results do not depend on it")
+      ->check(CLI::Range(0, 256))->capture_default_str();
+}
+
+/// The method's flags: add_method_options and add_refinement_options.
+inline void add_all_method_options(CLI::App& app, sc::PipelineOptions& o) {
+  add_method_options(app, o);
+  add_refinement_options(app, o);
+}
+
+/// The first line of every dense map file this CLI writes.
+inline const char* map_title() {
+  return "spectral_corr " SPECTRAL_CORR_VERSION " dense map: line i = DST vertex of SRC vertex i (0-based, -1 unmatched)";
+}
+
+/// The options line of a map header.
+inline std::string options_line(const sc::PipelineOptions& o, bool paper) {
+  return "options " + sc::describe_options(o) + (paper ? " (--paper)" : "");
+}
+
+/// \brief The map's header: inputs and options only (no timings, no thread count), so the same
+/// inputs and seed give a byte-identical file, from either command.
+inline std::vector<std::string> map_header(const std::string& src_path, Eigen::Index src_vertices,
+                                           const std::string& dst_path, Eigen::Index dst_vertices,
+                                           const sc::PipelineOptions& o, bool paper) {
+  return {map_title(), "src " + src_path + " (" + std::to_string(src_vertices) + " vertices)",
+          "dst " + dst_path + " (" + std::to_string(dst_vertices) + " vertices)", options_line(o, paper)};
+}
+
+}  // namespace sc_cli
