@@ -38,7 +38,8 @@ include(GNUInstallDirs)
 # class or function implemented in src/, so it needs spectral_corr::spectral_corr (which links
 # this target publicly): knn.h (KnnIndex, FLANN) and so alignment.h candidates.h affinity.h
 # assignment.h consistent_candidates.h visualization.h; geodesics.h (CGAL); mesh_io.h
-# mesh_checks.h; pipeline.h and the umbrella spectral_corr.h. (Both kinds share one include/ tree, so
+# mesh_checks.h; pipeline.h, prepared_shape.h, match_many.h, shape_cache.h and the umbrella
+# spectral_corr.h. (Both kinds share one include/ tree, so
 # this list is the contract; moving KnnIndex behind the INTERFACE target would drag FLANN into it.)
 add_library(spectral_corr_headers INTERFACE)
 add_library(spectral_corr::headers ALIAS spectral_corr_headers)

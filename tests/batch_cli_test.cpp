@@ -123,7 +123,7 @@ TEST_CASE("batch resume: only a missing and a damaged map are recomputed, to the
   CHECK(b.maps("out") == before);
 }
 
-TEST_CASE("batch --cache: a later batch loads each shape; corrupt or stale entries are recomputed",
+TEST_CASE("batch --cache: a later batch loads each shape, and corrupt or stale entries are recomputed",
           "[cli][batch][cache]") {
   SC_REQUIRE_CLI();
   Batch b;

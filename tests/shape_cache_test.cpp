@@ -26,7 +26,7 @@ ShapeCacheKey key_for(const std::string& content, const PipelineOptions& o) {
 }
 }  // namespace
 
-TEST_CASE("content_hash: equal bytes, equal hash; one changed byte, another hash", "[shape_cache]") {
+TEST_CASE("content_hash: equal bytes give equal hashes, one changed byte another hash", "[shape_cache]") {
   const std::string a(1000, 'x');
   std::string b = a;
   CHECK(content_hash(a) == content_hash(b));
