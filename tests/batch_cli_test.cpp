@@ -9,7 +9,11 @@
 #include "cli_run.h"
 #include "test_files.h"
 
+#include <csignal>
+#include <fcntl.h>
 #include <filesystem>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <string>
 #include <vector>
 
@@ -121,6 +125,48 @@ TEST_CASE("batch resume: only a missing and a damaged map are recomputed, to the
   // a complete map with other options in its header is not "done" either: back to the first options
   REQUIRE(b.run("out").ok());
   CHECK(b.maps("out") == before);
+}
+
+TEST_CASE("batch killed (SIGKILL) after its first map, then run again: the uninterrupted run's maps",
+          "[cli][batch]") {
+  SC_REQUIRE_CLI();
+  Batch b;
+  REQUIRE(b.run("whole").ok());
+  // start a batch of one pair at a time, kill it as soon as a map is there
+  std::vector<std::string> argv_s = {sc_test::cli_path(), "batch", b.dir / "pairs.txt", "-o", b.dir / "out", "-q", "-j", "1"};
+  argv_s.insert(argv_s.end(), kMethod.begin(), kMethod.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    const int null_fd = ::open("/dev/null", O_WRONLY);
+    ::dup2(null_fd, 1);
+    ::dup2(null_fd, 2);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  auto maps_written = [&] {
+    int n = 0;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(b.dir.path / "out", ec))
+      n += e.path().string().size() > 8 && e.path().string().substr(e.path().string().size() - 8) == ".map.txt";
+    return n;
+  };
+  for (int tick = 0; tick < 6000 && maps_written() == 0; ++tick) ::usleep(10000);
+  ::kill(pid, SIGKILL);
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  const int done_before = maps_written();
+  INFO("maps complete when killed: " << done_before);
+  CHECK(done_before >= 1);
+  const sc_test::RunResult r = b.run("out");
+  INFO(r.describe());
+  REQUIRE(r.ok());
+  CHECK_THAT(r.err, Catch::Contains(std::to_string(6 - done_before) + " pairs matched, " +
+                                    std::to_string(done_before) + " skipped"));
+  CHECK(b.maps("out") == b.maps("whole"));
 }
 
 TEST_CASE("batch --cache: a later batch loads each shape, and corrupt or stale entries are recomputed",

@@ -26,8 +26,9 @@ namespace spectral_corr {
 /// Options of match_many (the method's options are the PipelineOptions).
 struct ManyPairsOptions {
   /// Pairs matched at the same time (0 = one per thread of PipelineOptions::threads); each pair
-  /// then runs on max(1, threads / jobs) threads. On 2 cores, 2 pairs of 1 thread each finish a
-  /// batch sooner than 1 pair of 2 threads (README, "Many pairs").
+  /// then runs on max(1, threads / jobs) threads. On 2 cores, 2 pairs of 1 thread and 1 pair of
+  /// 2 threads took the same time within the noise (README, "Many pairs"). The maps do not
+  /// depend on it.
   int jobs = 0;
   /// When set: once it reads true, no further pair starts (those left get PairError::Cancelled);
   /// pairs already running finish.
