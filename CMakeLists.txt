@@ -62,7 +62,8 @@ include(GNUInstallDirs)
 # class or function implemented in src/, so it needs spectral_corr::spectral_corr (which links
 # this target publicly): knn.h (KnnIndex, FLANN) and so alignment.h candidates.h affinity.h
 # assignment.h consistent_candidates.h visualization.h; geodesics.h (CGAL) and heat_geodesics.h; mesh_io.h
-# mesh_checks.h; pipeline.h and the umbrella spectral_corr.h. (Both kinds share one include/ tree, so
+# mesh_checks.h; pipeline.h, prepared_shape.h, match_many.h, shape_cache.h, zoomout.h and the
+# umbrella spectral_corr.h. (Both kinds share one include/ tree, so
 # this list is the contract; moving KnnIndex behind the INTERFACE target would drag FLANN into it.)
 add_library(spectral_corr_headers INTERFACE)
 add_library(spectral_corr::headers ALIAS spectral_corr_headers)
@@ -95,7 +96,9 @@ add_library(spectral_corr
   src/geodesics_cgal.cpp
   src/heat_geodesics.cpp
   src/knn_flann.cpp
-  src/pipeline.cpp)
+  src/pipeline.cpp
+  src/match_many.cpp
+  src/shape_cache.cpp)
 add_library(spectral_corr::spectral_corr ALIAS spectral_corr)
 target_link_libraries(spectral_corr
   PUBLIC spectral_corr_headers
@@ -104,6 +107,8 @@ if(TARGET CGAL::Eigen3_support)
   target_link_libraries(spectral_corr PRIVATE CGAL::Eigen3_support)
 endif()
 target_compile_options(spectral_corr PRIVATE -Wall -Wextra)
+# the shape cache records the library version of its writer (shape_cache.h)
+set_source_files_properties(src/shape_cache.cpp PROPERTIES COMPILE_DEFINITIONS SPECTRAL_CORR_VERSION="${PROJECT_VERSION}")
 set_target_properties(spectral_corr PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(SPECTRAL_CORR_SANITIZE)

@@ -35,9 +35,11 @@ sc_add_test(orientation_test)
 # (SPECTRAL_CORR_BUILD_APPS=OFF) they report "SKIPPED:" and ctest counts them as skipped
 sc_add_test(cli_bad_input_test)
 sc_add_test(determinism_test)
+sc_add_test(batch_cli_test)
 if(TARGET spectral_corr_cli)
   add_dependencies(cli_bad_input_test spectral_corr_cli)
   add_dependencies(determinism_test spectral_corr_cli)
+  add_dependencies(batch_cli_test spectral_corr_cli)
 endif()
 sc_add_test(mesh_io_test)
 sc_add_test(mesh_checks_test)
@@ -54,6 +56,8 @@ sc_add_test(reassignment_test)
 sc_add_test(symmetry_test)
 sc_add_test(laplace_basis_test)
 sc_add_test(zoomout_test)
+sc_add_test(shape_cache_test)
+sc_add_test(match_many_test)
 
 # find_package(spectral_corr) from an outside project against the installed tree
 add_test(NAME consumer_find_package
