@@ -37,7 +37,7 @@ def test_ctrl_c_interrupts_a_match():
         lines = []
         for line in child.stdout:  # wait until the match is under way
             lines.append(line.strip())
-            if line.startswith("stage sampling"):
+            if "sampling" in line:  # the first stage line that names the sampling
                 break
         sent = time.monotonic()
         child.send_signal(signal.SIGINT)
