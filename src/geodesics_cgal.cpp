@@ -13,7 +13,7 @@
 ///    were concurrent queries on that component (one per thread of a batch).
 
 #include <spectral_corr/core/parallel.h>
-#include <spectral_corr/core/union_find.h>
+#include <spectral_corr/core/face_components.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/geodesics.h>
 #include <spectral_corr/heat_geodesics.h>
@@ -309,31 +309,14 @@ struct GeodesicSolver::Impl {
   /// their first (smallest) referenced vertex; sets component_of, local_index, and each
   /// component's global_vertex (ascending) and global_face (ascending).
   void split_into_components(const Mesh& mesh) {
-    const Eigen::Index nv = mesh.V.rows();
-    UnionFind sets(static_cast<int>(nv));
-    std::vector<char> referenced(static_cast<size_t>(nv), 0);
-    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-      for (int k = 0; k < 3; ++k) {
-        referenced[static_cast<size_t>(mesh.F(f, k))] = 1;
-        if (k > 0) sets.unite(mesh.F(f, 0), mesh.F(f, k));
-      }
-    component_of.assign(static_cast<size_t>(nv), -1);
-    local_index.assign(static_cast<size_t>(nv), -1);
-    std::vector<int> root_component(static_cast<size_t>(nv), -1);
-    for (Eigen::Index v = 0; v < nv; ++v) {
-      if (!referenced[static_cast<size_t>(v)]) continue;
-      int& c = root_component[static_cast<size_t>(sets.find(static_cast<int>(v)))];
-      if (c < 0) {
-        c = static_cast<int>(components.size());
-        components.push_back(std::make_unique<Component>());
-      }
-      Component& comp = *components[static_cast<size_t>(c)];
-      component_of[static_cast<size_t>(v)] = c;
-      local_index[static_cast<size_t>(v)] = static_cast<int>(comp.global_vertex.size());
-      comp.global_vertex.push_back(static_cast<int>(v));
+    FaceComponents split = face_components(mesh);
+    component_of = std::move(split.component_of);
+    local_index = std::move(split.local_index);
+    for (size_t c = 0; c < split.vertices.size(); ++c) {
+      components.push_back(std::make_unique<Component>());
+      components.back()->global_vertex = std::move(split.vertices[c]);
+      components.back()->global_face = std::move(split.faces[c]);
     }
-    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-      components[static_cast<size_t>(component_of[static_cast<size_t>(mesh.F(f, 0))])]->global_face.push_back(f);
   }
 
   /// One engine per component now: factorization happens in the constructor, errors surface here.

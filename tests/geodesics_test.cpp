@@ -7,6 +7,8 @@
 #include <catch2/catch.hpp>
 #include <zlib.h>
 
+#include "test_helpers.h"
+
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -52,18 +54,8 @@ bool shared_data_present() {
   return f.good();
 }
 
-/// Mean of |d - ref| / mean(ref) over all vertices: a relative mean error.
-double relative_mean_error(const Eigen::VectorXd& d, const Eigen::VectorXd& ref) {
-  return (d - ref).cwiseAbs().mean() / ref.mean();
-}
-
-Eigen::VectorXd great_circle(const Mesh& m, int source) {
-  Eigen::VectorXd g(m.num_vertices());
-  const Eigen::Vector3d p = m.V.row(source).normalized();
-  for (Eigen::Index i = 0; i < m.num_vertices(); ++i)
-    g(i) = std::acos(std::max(-1.0, std::min(1.0, p.dot(m.V.row(i).normalized()))));
-  return g;
-}
+using sc_test::great_circle;
+using sc_test::relative_mean_error;
 
 /// Two meshes side by side (the second's indices shifted) plus trailing isolated vertices.
 Mesh disjoint_union(const Mesh& a, const Mesh& b, int isolated) {

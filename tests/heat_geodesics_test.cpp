@@ -21,18 +21,8 @@ using namespace spectral_corr;
 
 namespace {
 
-/// Mean of |d - ref| / mean(ref) over all vertices.
-double relative_mean_error(const Eigen::VectorXd& d, const Eigen::VectorXd& ref) {
-  return (d - ref).cwiseAbs().mean() / ref.mean();
-}
-
-Eigen::VectorXd great_circle(const Mesh& m, int source) {
-  Eigen::VectorXd g(m.num_vertices());
-  const Eigen::Vector3d p = m.V.row(source).normalized();
-  for (Eigen::Index i = 0; i < m.num_vertices(); ++i)
-    g(i) = std::acos(std::max(-1.0, std::min(1.0, p.dot(m.V.row(i).normalized()))));
-  return g;
-}
+using sc_test::great_circle;
+using sc_test::relative_mean_error;
 
 Eigen::VectorXd euclidean_from(const Mesh& m, int s) { return (m.V.rowwise() - m.V.row(s)).rowwise().norm(); }
 

@@ -1,8 +1,11 @@
 #pragma once
-// Shared helpers for the tests: a Euclidean "geodesic" test double, data-folder lookup.
+// Shared helpers for the tests: a Euclidean "geodesic" test double, geodesic error measures,
+// data-folder lookup.
 #include <spectral_corr/types.h>
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <string>
 #include <sys/stat.h>
@@ -23,6 +26,20 @@ inline Eigen::MatrixXd pairwise(const Eigen::MatrixXd& X) {
   Eigen::MatrixXd D(X.rows(), X.rows());
   for (Eigen::Index i = 0; i < X.rows(); ++i) D.row(i) = (X.rowwise() - X.row(i)).rowwise().norm().transpose();
   return D;
+}
+
+/// Mean of |d - ref| / mean(ref) over all vertices: a relative mean error.
+inline double relative_mean_error(const Eigen::VectorXd& d, const Eigen::VectorXd& ref) {
+  return (d - ref).cwiseAbs().mean() / ref.mean();
+}
+
+/// Great-circle distances on the unit sphere from vertex \p source (vertices projected to it).
+inline Eigen::VectorXd great_circle(const spectral_corr::Mesh& m, int source) {
+  Eigen::VectorXd g(m.num_vertices());
+  const Eigen::Vector3d p = m.V.row(source).normalized();
+  for (Eigen::Index i = 0; i < m.num_vertices(); ++i)
+    g(i) = std::acos(std::max(-1.0, std::min(1.0, p.dot(m.V.row(i).normalized()))));
+  return g;
 }
 
 inline bool exists(const std::string& p) {
