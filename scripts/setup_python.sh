@@ -27,11 +27,8 @@ else
   missing+=(python3-venv python3-dev)
 fi
 if [ ${#missing[@]} -gt 0 ]; then
-  echo "[setup_python] installing: ${missing[*]}"
-  SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
-  export DEBIAN_FRONTEND=noninteractive
-  $SUDO apt-get update -qq
-  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  source "$ROOT/scripts/apt_install.sh"
+  apt_install setup_python "${missing[@]}"
 fi
 
 if [ ! -x "$VENV/bin/python" ]; then
