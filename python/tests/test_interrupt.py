@@ -10,8 +10,11 @@ from conftest import DATA
 
 CHILD = textwrap.dedent(
     """
-    import sys, time
+    import signal, sys, time
     import spectral_corr
+    # a child started from a background job inherits SIGINT ignored, and Python then installs no
+    # KeyboardInterrupt handler: install the one an interactive user has
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     a = spectral_corr.read_mesh(sys.argv[1])
     b = spectral_corr.read_mesh(sys.argv[2])
     def progress(line):
@@ -37,9 +40,7 @@ def test_ctrl_c_interrupts_a_match():
         lines = []
         for line in child.stdout:  # wait until the match is under way
             lines.append(line.strip())
-            # the first stage of the pair's own work, run by the calling (main) thread: a SIGINT
-            # sent during the two shapes' preparation (one of them on a worker thread) was lost
-            # once in a fresh-clone run (not understood yet, see the session note)
+            # the first stage of the pair's own work: the match is well under way
             if "alignment" in line:
                 break
         sent = time.monotonic()
