@@ -70,6 +70,39 @@ std::unordered_map<std::uint64_t, EdgeFaces> edge_faces(const Mesh& mesh, const 
   return map;
 }
 
+/// Throws when the faces around a vertex form more than one fan (two sheets touching at a point,
+/// a "bowtie"): a halfedge structure cannot represent it, and geodesics would pass through it.
+/// \param edges  edge_faces(mesh)
+void check_manifold_vertices(const Mesh& mesh, const std::unordered_map<std::uint64_t, EdgeFaces>& edges,
+                             const std::string& where) {
+  // corners (f, c) = 3 f + c; two corners at the same vertex join when their faces share an edge there
+  const Eigen::Index num_faces = mesh.F.rows();
+  UnionFind fans(static_cast<int>(3 * num_faces));
+  for (Eigen::Index f = 0; f < num_faces; ++f)
+    for (int c = 0; c < 3; ++c)
+      for (int side : {1, 2}) {  // both edges at the corner (orientations may still disagree here)
+        const int v = mesh.F(f, c), w = mesh.F(f, (c + side) % 3);
+        const EdgeFaces& e = edges.at(edge_key(v, w));
+        if (e.count < 2) continue;
+        const Eigen::Index g = e.face[0] == f ? e.face[1] : e.face[0];
+        for (int d = 0; d < 3; ++d)
+          if (mesh.F(g, d) == v) fans.unite(static_cast<int>(3 * f + c), static_cast<int>(3 * g + d));
+      }
+  std::vector<int> fan_of(static_cast<size_t>(mesh.V.rows()), -1);
+  for (Eigen::Index f = 0; f < num_faces; ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int v = mesh.F(f, c), fan = fans.find(static_cast<int>(3 * f + c));
+      if (fan_of[v] < 0) fan_of[v] = fan;
+      if (fan_of[v] != fan) {
+        std::ostringstream msg;
+        msg << prefix(where) << "non-manifold vertex " << v
+            << ": its faces form separate fans (two sheets touch at it; face " << f
+            << " is not connected to the others around it through an edge)";
+        throw InvalidInputError(msg.str());
+      }
+    }
+}
+
 void check_shape_and_indices(const Mesh& mesh, const std::string& where) {
   if (mesh.V.cols() != 3 || mesh.F.cols() != 3) {
     std::ostringstream msg;
@@ -132,7 +165,7 @@ void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degene
       throw InvalidInputError(msg.str());
     }
   }
-  edge_faces(mesh, where);  // throws on a non-manifold edge
+  const auto edges = edge_faces(mesh, where);  // throws on a non-manifold edge
   Eigen::Index degenerate = 0;
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
     if (!is_degenerate_face(mesh, f)) continue;
@@ -149,6 +182,7 @@ void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degene
     msg << prefix(where) << "all " << degenerate << " faces have zero area";
     throw InvalidInputError(msg.str());
   }
+  check_manifold_vertices(mesh, edges, where);
 }
 
 int connected_components(const Mesh& mesh, Eigen::VectorXi& vertex_component) {

@@ -84,6 +84,20 @@ TEST_CASE("validate_mesh rejects each violated precondition with a message namin
     REQUIRE_THROWS_AS(validate_mesh(fan, "fan"), InvalidInputError);
     REQUIRE_THROWS_WITH(validate_mesh(fan, "fan"), Catch::Contains("non-manifold edge (0, 1)"));
   }
+  SECTION("non-manifold vertex: two tetrahedra touching at a corner") {
+    Mesh bowtie;
+    bowtie.V.resize(7, 3);
+    bowtie.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, -1, 0, 0, 0, -1, 0, 0, 0, -1;
+    bowtie.F.resize(8, 3);
+    bowtie.F << 0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3, 0, 5, 4, 0, 4, 6, 0, 6, 5, 4, 5, 6;
+    REQUIRE_THROWS_AS(validate_mesh(bowtie, "bowtie"), InvalidInputError);
+    REQUIRE_THROWS_WITH(validate_mesh(bowtie, "bowtie"), Catch::Contains("bowtie") && Catch::Contains("non-manifold vertex 0"));
+    // either tetrahedron alone is fine, and so is a boundary vertex (an open fan)
+    Mesh one = bowtie;
+    one.F.conservativeResize(4, 3);
+    REQUIRE_NOTHROW(validate_mesh(one, "one"));
+    REQUIRE_NOTHROW(validate_mesh(procedural::grid(4, 4), "grid"));
+  }
   SECTION("zero-area face") {
     Mesh g = procedural::grid(3, 3);
     g.V.row(1) = g.V.row(0);  // face (0, 1, 4) now has two coincident corners

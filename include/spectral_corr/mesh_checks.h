@@ -11,7 +11,7 @@ namespace spectral_corr {
 /// \brief Check the preconditions every stage relies on; throws on the first violation.
 ///
 /// Checks: at least one face; finite coordinates; indices in [0, #V); no face repeating a vertex;
-/// no edge shared by more than two faces; no face of (numerically) zero area unless
+/// no edge shared by more than two faces; no vertex where separate fans of faces touch; no face of (numerically) zero area unless
 /// \p allow_degenerate (see is_degenerate_face). Even with \p allow_degenerate, a mesh whose
 /// faces *all* have zero area is rejected. `where` (a file name, "source mesh") prefixes every message.
 /// Unreferenced vertices are allowed. Orientability is checked by orient_faces_consistently.
