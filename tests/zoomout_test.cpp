@@ -51,6 +51,7 @@ TEST_CASE("zoomout: a perturbed map of an articulated shape in two poses gets cl
   options.initial_size = 10;
   options.final_size = 40;
   options.step = 5;
+  options.global_search_size = 25;
   const ZoomOutResult r = zoomout(bs, bt, seed, options, 2);
   const double before = mean_error(dst, seed), after = mean_error(dst, r.map);
   INFO("mean error " << before << " -> " << after);
@@ -58,6 +59,13 @@ TEST_CASE("zoomout: a perturbed map of an articulated shape in two poses gets cl
   CHECK(after < 0.6 * before);
   // and the result does not depend on the thread count
   CHECK(zoomout(bs, bt, seed, options, 1).map == r.map);
+  // the images of the bases above global_search_size (25) are found locally; searching every
+  // target vertex in every iteration instead gives about the same accuracy
+  options.global_search_size = 0;
+  const double global = mean_error(dst, zoomout(bs, bt, seed, options, 2).map);
+  INFO("global search in every iteration: " << global);
+  CHECK(global < 0.6 * before);
+  CHECK(after < 1.5 * global);
 }
 
 TEST_CASE("zoomout: a rotated copy keeps the identity, and the functional map is near-diagonal") {
@@ -104,4 +112,47 @@ TEST_CASE("zoomout: the refined map fits its functional map better than the seed
   // a seed already at the optimum is kept as it is (rejected or not, the map is the seed's)
   options.initial_size = 30;
   CHECK(zoomout(bs, bt, identity, options).map == identity);
+}
+
+TEST_CASE("zoomout: the local search walks to the nearest target vertex and propagates images") {
+  // On an icosphere (a Delaunay triangulation of the sphere) greedy walking towards a vertex's
+  // position always finds a nearer neighbour, so every start reaches the vertex itself.
+  const Mesh sphere = procedural::icosphere(3);
+  const LaplaceBasis basis = basis_of(sphere, 4);
+  const Eigen::Index n = sphere.num_vertices();
+  Eigen::VectorXi image(n);
+  std::mt19937 rng(5);
+  for (Eigen::Index v = 0; v < n; ++v) image(v) = std::uniform_int_distribution<int>(0, int(n) - 1)(rng);
+  image.head(n / 2).setConstant(-1);  // rows without an image start from a neighbour's
+  const Eigen::VectorXi found = detail::local_nearest(sphere.V, sphere.V, basis, basis, image, 2);
+  int identity = 0, missing = 0;
+  for (Eigen::Index v = 0; v < n; ++v) {
+    identity += found(v) == v;
+    missing += found(v) < 0;
+    if (found(v) >= 0) CHECK(found(v) == v);
+  }
+  // a row is left without an image only when it and all its neighbours had none
+  for (Eigen::Index v = 0; v < n; ++v) {
+    bool any = image(v) >= 0;
+    for (int i = basis.neighbour_start[v]; i < basis.neighbour_start[v + 1]; ++i) any |= image(basis.neighbours[i]) >= 0;
+    CHECK((found(v) >= 0) == any);
+  }
+  CHECK(identity + missing == n);
+  CHECK(missing < n / 2);  // some rows without an image took a neighbour's
+  CHECK(detail::local_nearest(sphere.V, sphere.V, basis, basis, image, 1) == found);
+}
+
+TEST_CASE("zoomout: the basis carries the mesh's edge graph") {
+  const Mesh sphere = procedural::icosphere(2);
+  const LaplaceBasis basis = basis_of(sphere, 4);
+  const Eigen::Index n = sphere.num_vertices();
+  REQUIRE(basis.neighbour_start.size() == size_t(n) + 1);
+  CHECK(basis.neighbours.size() == size_t(3 * sphere.num_faces()));  // closed mesh: 2 E = 3 F
+  for (Eigen::Index f = 0; f < sphere.num_faces(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int a = sphere.F(f, c), b = sphere.F(f, (c + 1) % 3);
+      const auto first = basis.neighbours.begin() + basis.neighbour_start[a];
+      const auto last = basis.neighbours.begin() + basis.neighbour_start[a + 1];
+      CHECK(std::binary_search(first, last, b));
+    }
 }

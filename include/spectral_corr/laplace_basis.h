@@ -108,6 +108,9 @@ struct LaplaceBasis {
   Eigen::VectorXd values;     ///< k eigenvalues, ascending (the first is ~0: the constant)
   Eigen::VectorXd mass;       ///< #n lumped vertex areas
   std::vector<int> vertices;  ///< #n mesh vertex of each row
+  /// The rows' edge graph (mesh edges between kept vertices, the stiffness matrix's pattern),
+  /// compressed: row r's neighbours are neighbours[neighbour_start[r] .. neighbour_start[r + 1]).
+  std::vector<int> neighbour_start, neighbours;  ///< #n + 1 offsets; 2 #E row indices, ascending per row
 };
 
 namespace detail {
@@ -188,6 +191,14 @@ inline LaplaceBasis laplace_basis(const CotanLaplacian& laplacian, const Laplace
   }
   out.mass = laplacian.mass;
   out.vertices = laplacian.vertices;
+  const Eigen::SparseMatrix<double>& W = laplacian.stiffness;  // column-major, symmetric pattern
+  out.neighbour_start.assign(1, 0);
+  out.neighbours.reserve(static_cast<size_t>(W.nonZeros()));
+  for (Eigen::Index r = 0; r < n; ++r) {
+    for (Eigen::SparseMatrix<double>::InnerIterator it(W, r); it; ++it)
+      if (it.row() != r) out.neighbours.push_back(static_cast<int>(it.row()));
+    out.neighbour_start.push_back(static_cast<int>(out.neighbours.size()));
+  }
   return out;
 }
 

@@ -12,6 +12,7 @@
 /// layout before the fine ones sharpen it: the refinement removes the slow slide of a map seeded
 /// from sparse anchors, which no anchor-wise step can.
 
+#include <spectral_corr/core/parallel.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/knn.h>
 #include <spectral_corr/laplace_basis.h>
@@ -19,6 +20,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -30,13 +32,20 @@ struct ZoomOutOptions {
   int initial_size = 20;  ///< basis size of the first functional map
   int final_size = 120;   ///< basis size of the last one (clamped to both bases' sizes); 0 = no refinement
   int step = 5;           ///< basis growth per iteration
-  /// Source vertices (a fixed pseudo-random subset) that fit C and move in the intermediate
-  /// iterations; every vertex moves in the last one. 0 = all. The fit is a least-squares problem
-  /// with a few hundred unknowns per column, so a few thousand rows determine it.
+  /// Source vertices (a fixed pseudo-random subset) that fit C; in the global intermediate
+  /// iterations only they move, in the local and the last ones every vertex does. 0 = all. The
+  /// fit is a least-squares problem with a few hundred unknowns per column, so a few thousand rows
+  /// determine it.
   int fit_vertices = 2000;
-  /// Nearest neighbours of the intermediate iterations may be (1 + this) times farther than the
-  /// nearest (kd-tree search in up to final_size dimensions dominates the cost); the last
-  /// iteration is exact.
+  /// Basis sizes up to this search every target vertex for each source vertex's image (a
+  /// kd-tree): the coarse functions fix the global layout. In larger bases the map only
+  /// sharpens, and each image moves locally instead: from the best of its own and its source
+  /// neighbours' current images, downhill on the target's edge graph (about 5x cheaper than the
+  /// kd-tree in 30-120 dimensions at 5k vertices, and as accurate on TOSCA and FAUST). 0 = search
+  /// globally in every iteration (the last one exactly).
+  int global_search_size = 30;
+  /// Nearest neighbours of the global intermediate iterations may be (1 + this) times farther
+  /// than the nearest; a global last iteration is exact.
   double approximation = 1.0;
 };
 
@@ -70,6 +79,45 @@ inline double spectral_residual(const LaplaceBasis& src, const LaplaceBasis& dst
   const Eigen::MatrixXd C = (AtW * A).ldlt().solve(AtW * B);
   return (weight.asDiagonal() * (A * C - B).rowwise().squaredNorm()).sum() / weight.sum() / k;
 }
+
+namespace detail {
+/// \brief The point map induced by a functional map, found locally: each source row starts from
+/// the best (nearest in the embedding) of its own and its neighbours' images in \p image, then
+/// walks on the target's edge graph to a neighbour nearer to its query while there is one.
+/// \param targets  #nt by k target embedding (Φt C^T); \p queries #ns by k (Φs)
+/// \param image    #ns current target row of each source row (-1: none; such a row starts from a
+///                 neighbour's image, and keeps -1 when no neighbour has one)
+/// \return #ns new target rows (Jacobi-style: every start is read from \p image, so the result
+///         does not depend on the thread count)
+template <class Targets, class Queries>
+Eigen::VectorXi local_nearest(const Eigen::MatrixBase<Targets>& targets, const Eigen::MatrixBase<Queries>& queries,
+                              const LaplaceBasis& src, const LaplaceBasis& dst, const Eigen::VectorXi& image,
+                              int threads) {
+  Eigen::VectorXi next(image.size());
+  parallel_for(image.size(), threads, [&](Eigen::Index begin, Eigen::Index end) {
+    for (Eigen::Index r = begin; r < end; ++r) {
+      auto distance = [&](int w) { return (targets.row(w) - queries.row(r)).squaredNorm(); };
+      int at = image(r);
+      double best = at >= 0 ? distance(at) : std::numeric_limits<double>::infinity();
+      for (int i = src.neighbour_start[r]; i < src.neighbour_start[r + 1]; ++i) {
+        const int w = image(src.neighbours[i]);
+        if (w < 0 || w == at) continue;
+        const double d = distance(w);
+        if (d < best) best = d, at = w;
+      }
+      for (bool moved = at >= 0; moved;) {  // strictly downhill, so it ends
+        moved = false;
+        for (int i = dst.neighbour_start[at]; i < dst.neighbour_start[at + 1]; ++i) {
+          const double d = distance(dst.neighbours[i]);
+          if (d < best) best = d, at = dst.neighbours[i], moved = true;
+        }
+      }
+      next(r) = at;
+    }
+  });
+  return next;
+}
+}  // namespace detail
 
 /// \brief Refine \p seed by ZoomOut.
 /// \param src, dst  Laplace–Beltrami bases of the two shapes (over the vertices being matched)
@@ -116,6 +164,7 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
   ZoomOutResult out;
   KnnIndexOptions tree;
   tree.max_tree_dimension = final_size;  // spectral coordinates lie near a surface: a kd-tree pays
+  bool local_started = false;
   for (int k = std::min(options.initial_size, final_size);; k = std::min(k + step, final_size)) {
     // C minimizes sum over the fit rows of mass * |Φs[v] C - Φt[T(v)]|^2 (on all rows with
     // M-orthonormal Φs that is C = Φs^T Ms Φt[T]; on a subset, the normal equations)
@@ -131,10 +180,29 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
     // v's image: the target vertex w with Φt[w] C^T nearest to Φs[v]. (Not Φs[v] C against Φt:
     // the two agree when C is orthogonal, but a C fitted to a map that folds has small singular
     // values, and Φs C then shrinks every query towards the origin.)
-    tree.approximation = k >= final_size ? 0.0 : options.approximation;
-    const KnnIndex index(dst.functions.leftCols(k) * C.transpose(), tree);
     ++out.iterations;
     out.functional_map = C;
+    const Eigen::MatrixXd targets = dst.functions.leftCols(k) * C.transpose();
+    if (options.global_search_size > 0 && k > options.global_search_size) {
+      if (!local_started) {
+        // rows the global iterations left without an image (no seed, not fitted) start from
+        // their global nearest neighbour, and every row moves from here on
+        std::vector<int> missing;
+        for (Eigen::Index r = 0; r < ns; ++r)
+          if (image(r) < 0) missing.push_back(static_cast<int>(r));
+        if (!missing.empty()) {
+          tree.approximation = 0.0;
+          const KnnResult nearest = KnnIndex(targets, tree).query(src.functions(missing, Eigen::seqN(0, k)), 1, threads);
+          for (size_t i = 0; i < missing.size(); ++i) image(missing[i]) = nearest.indices(i, 0);
+        }
+        local_started = true;
+      }
+      image = detail::local_nearest(targets, src.functions.leftCols(k), src, dst, image, threads);
+      if (k >= final_size) break;
+      continue;
+    }
+    tree.approximation = k >= final_size ? 0.0 : options.approximation;
+    const KnnIndex index(targets, tree);
     if (k >= final_size) {
       image = index.query(src.functions.leftCols(k), 1, threads).indices.col(0);
       break;
