@@ -651,15 +651,21 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
     cases.push_back({"two_components", "", "", m, moved(m), {"-n", "40"}, "connected components"});
   }
   {
-    const sc::Mesh g = sc::procedural::grid(14, 11, 1.3, 1.0);
+    // a flat rectangle has a half-turn that is as right a map as the identity: a bump off its
+    // centre leaves the identity the only one
+    sc::Mesh g = sc::procedural::grid(14, 11, 1.3, 1.0);
+    for (Eigen::Index v = 0; v < g.V.rows(); ++v)
+      g.V(v, 2) = 0.3 * std::exp(-((g.V(v, 0) - 0.4) * (g.V(v, 0) - 0.4) + (g.V(v, 1) - 0.3) * (g.V(v, 1) - 0.3)) / 0.04);
     cases.push_back({"open_grid_boundary", "", "", g, moved(g), {"-n", "40"}, ""});
+    cases.push_back({"open_grid_boundary_cgal_heat", "", "", g, moved(g), {"-n", "40", "-g", "heat"}, ""});
     const sc::Mesh b = open_blob();
     cases.push_back({"open_blob_boundary", "", "", b, moved(b), {"-n", "100"}, ""});
-    // the bug-4 tube with exact geodesics (the default heat method: the known failure below)
+    // the bug-4 tube with exact geodesics (CGAL's heat method: the known failure below)
     const sc::Mesh t = open_tube();
     cases.push_back({"open_tube_boundary_exact_geodesics", "", "", t, moved(t), {"-n", "40", "-g", "exact"}, ""});
-    // our heat method keeps the diagonal of a nearly cocircular quad on both copies (flip tolerance)
-    cases.push_back({"open_tube_boundary_fast_heat", "", "", t, moved(t), {"-n", "40", "-g", "fast-heat"}, ""});
+    // our heat method (the default) keeps the diagonal of a nearly cocircular quad on both copies
+    // (flip tolerance)
+    cases.push_back({"open_tube_boundary", "", "", t, moved(t), {"-n", "40"}, ""});
   }
   {
     const sc::Mesh t = sc::procedural::articulated_tube(6, 6, 0.3, -0.4);  // 38 vertices < the default samples
@@ -672,12 +678,12 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
 }
 
 // Known failure: bug 4 in docs/robustness.md ("Rigid copy of an open tube mapped with a twist").
-// With the default heat geodesics (intrinsic Delaunay) the open tube is matched to its rigidly
-// moved copy with parts of it rotated by one segment about the tube axis (51 of 160 vertices on
-// themselves at b9c6554); exact geodesics give 160/160 (the case above). [!shouldfail] keeps ctest
-// green while the bug is open and turns red once it is fixed: then drop the tag, and move this
-// case back into the list above.
-TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (default geodesics)",
+// With CGAL's heat geodesics (intrinsic Delaunay, `-g heat`, the default until 2026-12-15) the open
+// tube is matched to its rigidly moved copy with parts of it rotated by one segment about the tube
+// axis (51 of 160 vertices on themselves at b9c6554); exact geodesics and our heat method (the
+// default now) give 160/160 (the cases above). [!shouldfail] keeps ctest green while the bug is
+// open and turns red once it is fixed: then drop the tag, and move this case into the list above.
+TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (CGAL heat geodesics)",
           "[cli][valid][bug4][!shouldfail]") {
   if (!sc_test::cli_built()) {
     // SC_REQUIRE_CLI() would pass, which [!shouldfail] reports as a failure
@@ -686,7 +692,7 @@ TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (def
   }
   TempDir dir;
   const sc::Mesh t = open_tube();
-  check_valid_case(dir, {"open_tube_boundary", "", "", t, moved(t), {"-n", "40"}, ""});
+  check_valid_case(dir, {"open_tube_boundary", "", "", t, moved(t), {"-n", "40", "-g", "heat"}, ""});
   // what the map does instead: the mean segment offset k' - k of each ring (0 = right)
   const std::vector<long> map = map_entries(dir / "open_tube_boundary.map");
   std::ostringstream slip;

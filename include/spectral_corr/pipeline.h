@@ -45,7 +45,9 @@ namespace spectral_corr {
 /// Every option of the pipeline, one struct per stage. One default per option: the CLI binds
 /// its flags to these fields.
 struct PipelineOptions {
-  GeodesicMethod geodesics = GeodesicMethod::HeatIntrinsicDelaunay;  ///< used by match()
+  /// used by match(): our heat method (heat_geodesics.h), 2-4x faster per source than CGAL's with the
+  /// same maps on TOSCA and FAUST 5k (bench/README.md); CGAL's heat and exact methods stay the reference
+  GeodesicMethod geodesics = GeodesicMethod::FastHeat;
   int num_samples = default_sample_count;  ///< base vertices per shape; ignored when radius_factor > 0
   /// Sampling radius as a fraction of sqrt(surface area) of each shape (0 = use num_samples).
   double radius_factor = 0.0;

@@ -43,7 +43,7 @@ def test_defaults_are_the_cli_defaults(cli_flags):
         if kind is None:  # a flag: off by default
             assert defaults[name] is False, name
         elif name == "geodesics":
-            assert defaults[name] == "heat"
+            assert defaults[name] == "fast-heat"
         elif default is None:  # --radius: no default shown, 0 = use --samples
             assert defaults[name] == 0, name
         else:
