@@ -124,7 +124,7 @@ TEST_CASE("zoomout: the local search walks to the nearest target vertex and prop
   std::mt19937 rng(5);
   for (Eigen::Index v = 0; v < n; ++v) image(v) = std::uniform_int_distribution<int>(0, int(n) - 1)(rng);
   image.head(n / 2).setConstant(-1);  // rows without an image start from a neighbour's
-  const Eigen::VectorXi found = detail::local_nearest(sphere.V, sphere.V, basis, basis, image, 2);
+  const Eigen::VectorXi found = detail::local_nearest(sphere.V, sphere.V, basis, basis, image, {}, 2);
   int identity = 0, missing = 0;
   for (Eigen::Index v = 0; v < n; ++v) {
     identity += found(v) == v;
@@ -139,7 +139,12 @@ TEST_CASE("zoomout: the local search walks to the nearest target vertex and prop
   }
   CHECK(identity + missing == n);
   CHECK(missing < n / 2);  // some rows without an image took a neighbour's
-  CHECK(detail::local_nearest(sphere.V, sphere.V, basis, basis, image, 1) == found);
+  CHECK(detail::local_nearest(sphere.V, sphere.V, basis, basis, image, {}, 1) == found);
+  // moving some rows only leaves the others as they were
+  const std::vector<int> some = {1, 5, int(n) - 1};
+  const Eigen::VectorXi part = detail::local_nearest(sphere.V, sphere.V, basis, basis, image, some, 2);
+  for (Eigen::Index v = 0; v < n; ++v)
+    CHECK(part(v) == (std::find(some.begin(), some.end(), int(v)) != some.end() ? found(v) : image(v)));
 }
 
 TEST_CASE("zoomout: the basis carries the mesh's edge graph") {

@@ -32,8 +32,8 @@ struct ZoomOutOptions {
   int initial_size = 20;  ///< basis size of the first functional map
   int final_size = 120;   ///< basis size of the last one (clamped to both bases' sizes); 0 = no refinement
   int step = 5;           ///< basis growth per iteration
-  /// Source vertices (a fixed pseudo-random subset) that fit C; in the global intermediate
-  /// iterations only they move, in the local and the last ones every vertex does. 0 = all. The
+  /// Source vertices (a fixed pseudo-random subset) that fit C and move in the intermediate
+  /// iterations; every vertex moves in the last one. 0 = all. The
   /// fit is a least-squares problem with a few hundred unknowns per column, so a few thousand rows
   /// determine it.
   int fit_vertices = 2000;
@@ -87,15 +87,18 @@ namespace detail {
 /// \param targets  #nt by k target embedding (Φt C^T); \p queries #ns by k (Φs)
 /// \param image    #ns current target row of each source row (-1: none; such a row starts from a
 ///                 neighbour's image, and keeps -1 when no neighbour has one)
+/// \param rows     the source rows to move (ascending; empty = all); the others keep their image
 /// \return #ns new target rows (Jacobi-style: every start is read from \p image, so the result
 ///         does not depend on the thread count)
 template <class Targets, class Queries>
 Eigen::VectorXi local_nearest(const Eigen::MatrixBase<Targets>& targets, const Eigen::MatrixBase<Queries>& queries,
                               const LaplaceBasis& src, const LaplaceBasis& dst, const Eigen::VectorXi& image,
-                              int threads) {
-  Eigen::VectorXi next(image.size());
-  parallel_for(image.size(), threads, [&](Eigen::Index begin, Eigen::Index end) {
-    for (Eigen::Index r = begin; r < end; ++r) {
+                              const std::vector<int>& rows, int threads) {
+  Eigen::VectorXi next = image;
+  const Eigen::Index num_rows = rows.empty() ? image.size() : static_cast<Eigen::Index>(rows.size());
+  parallel_for(num_rows, threads, [&](Eigen::Index begin, Eigen::Index end) {
+    for (Eigen::Index i = begin; i < end; ++i) {
+      const Eigen::Index r = rows.empty() ? i : rows[i];
       auto distance = [&](int w) { return (targets.row(w) - queries.row(r)).squaredNorm(); };
       int at = image(r);
       double best = at >= 0 ? distance(at) : std::numeric_limits<double>::infinity();
@@ -197,8 +200,12 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
         }
         local_started = true;
       }
-      image = detail::local_nearest(targets, src.functions.leftCols(k), src, dst, image, threads);
-      if (k >= final_size) break;
+      // as in the global iterations, only the fit rows move until the last one (at 52k vertices
+      // moving every row in every iteration cost 25x more than the fit)
+      const bool last = k >= final_size;
+      image = detail::local_nearest(targets, src.functions.leftCols(k), src, dst, image,
+                                    last ? std::vector<int>() : fit_rows, threads);
+      if (last) break;
       continue;
     }
     tree.approximation = k >= final_size ? 0.0 : options.approximation;
