@@ -56,6 +56,10 @@ inline void add_method_options(CLI::App& app, sc::PipelineOptions& o) {
   app.add_option("--orient-rounds", o.reassignment.orientation_rounds,
                  "rounds of orientation-filtered reassignment (turn mixed maps into clean ones; 0 = off)")
       ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--improve-hypotheses", o.reassignment.hypotheses,
+                 "alignment hypotheses that go through the reassignment rounds: the most consistent after "
+                 "their first solve (0 = all)")
+      ->check(CLI::Range(0, 48))->capture_default_str();
   app.add_option("--symmetry-maps", o.symmetry.max_self_maps,
                  "source self-maps (intrinsic symmetries) composed with the best solution as extra hypotheses (0 = off)")
       ->check(CLI::Range(0, 20))->capture_default_str();
@@ -78,6 +82,10 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
       ->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--zoomout-step", o.zoomout.step, "spectral refinement: basis growth per iteration")
       ->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option("--zoomout-global", o.zoomout.global_search_size,
+                 "spectral refinement: largest basis size whose point map searches every target vertex; larger "
+                 "ones move each image locally (0 = global in every iteration)")
+      ->check(CLI::Range(0, 1000))->capture_default_str();
   app.add_option("--dense-anchors", o.dense.num_anchors, "nearest anchors in each vertex's geodesic signature")
       ->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--orient-neighbours", o.solve.orientation.neighbours, "anchors forming triangles in the orientation vote")

@@ -36,6 +36,7 @@ std::string describe_options(const PipelineOptions& o) {
          " reassign=" + std::to_string(o.reassignment.rounds) +
          " orient_rounds=" + std::to_string(o.reassignment.orientation_rounds) +
          " orient_factor=" + num(o.reassignment.orientation_consistency_factor) +
+         " improved_hypotheses=" + std::to_string(o.reassignment.hypotheses) +
          " symmetry_maps=" + std::to_string(o.symmetry.max_self_maps) +
          " self_alignments=" + std::to_string(o.symmetry.self_alignments) +
          " min_displacement=" + num(o.symmetry.min_mean_displacement) +
@@ -48,7 +49,8 @@ std::string describe_options(const PipelineOptions& o) {
          " refine_search=" + num(o.refinement.search_factor) +
          " dense_anchors=" + std::to_string(o.dense.num_anchors) + " dense_slack=" + num(o.dense.slack_factor) +
          " zoomout=" + std::to_string(o.zoomout.initial_size) + ":" + std::to_string(o.zoomout.step) + ":" +
-         std::to_string(o.zoomout.final_size) +
+         std::to_string(o.zoomout.final_size) + "/" + std::to_string(o.zoomout.fit_vertices) + "/" +
+         num(o.zoomout.approximation) + "/" + std::to_string(o.zoomout.global_search_size) +
          " orient=" + std::to_string(o.solve.orientation.neighbours) + "/" + std::to_string(o.solve.orientation.skip) +
          " seed=" + std::to_string(o.seed);
 }

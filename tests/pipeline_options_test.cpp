@@ -56,6 +56,13 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"refinement.search_factor", [](PipelineOptions& o) { o.refinement.search_factor = 2.0; }},
       {"dense.num_anchors", [](PipelineOptions& o) { o.dense.num_anchors = 8; }},
       {"dense.slack_factor", [](PipelineOptions& o) { o.dense.slack_factor = 3.0; }},
+      {"reassignment.hypotheses", [](PipelineOptions& o) { o.reassignment.hypotheses = 0; }},
+      {"zoomout.initial_size", [](PipelineOptions& o) { o.zoomout.initial_size = 10; }},
+      {"zoomout.final_size", [](PipelineOptions& o) { o.zoomout.final_size = 60; }},
+      {"zoomout.step", [](PipelineOptions& o) { o.zoomout.step = 10; }},
+      {"zoomout.fit_vertices", [](PipelineOptions& o) { o.zoomout.fit_vertices = 0; }},
+      {"zoomout.approximation", [](PipelineOptions& o) { o.zoomout.approximation = 0.5; }},
+      {"zoomout.global_search_size", [](PipelineOptions& o) { o.zoomout.global_search_size = 0; }},
   };
 }
 
@@ -100,6 +107,13 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(refinement.search_factor);
   SC_COMPARE(dense.num_anchors);
   SC_COMPARE(dense.slack_factor);
+  SC_COMPARE(reassignment.hypotheses);
+  SC_COMPARE(zoomout.initial_size);
+  SC_COMPARE(zoomout.final_size);
+  SC_COMPARE(zoomout.step);
+  SC_COMPARE(zoomout.fit_vertices);
+  SC_COMPARE(zoomout.approximation);
+  SC_COMPARE(zoomout.global_search_size);
 #undef SC_COMPARE
   return out;
 }
@@ -120,7 +134,8 @@ TEST_CASE("paper_options sets exactly the paper's switches", "[pipeline_options]
   const std::set<std::string> expected = {"affinity.neighbourhood_factor", "geodesic_scale",
                                           "hypotheses",                   "reassignment.rounds",
                                           "reassignment.orientation_rounds", "symmetry.max_self_maps",
-                                          "selection.prefer_orientation_preserving", "refinement.iterations"};
+                                          "selection.prefer_orientation_preserving", "refinement.iterations",
+                                          "zoomout.final_size"};
   CHECK(differing_fields(p, d) == expected);
   CHECK(p.affinity.neighbourhood_factor == 0.0);  // global affinity: every pair interacts
   CHECK_FALSE(p.geodesic_scale);                  // sqrt(area) scale

@@ -137,17 +137,34 @@ inline SamplingOptions sampling_options(const PipelineOptions& o, double unit) {
   return s;
 }
 
-/// \brief Solve and improve each candidate set (reassignment.h) side by side on `threads` threads
-/// (dynamic scheduling), then append reports and solutions in set order: the result does not
-/// depend on the thread count.
+/// \brief Solve each candidate set, then improve (reassignment.h) the \p improve_best most
+/// consistent first solutions (0 = all), side by side on `threads` threads (dynamic scheduling);
+/// append reports and solutions in set order: the result does not depend on the thread count.
 inline void solve_hypotheses(const std::vector<CandidateSet>& sets, std::vector<HypothesisReport> reports,
                              const SampledShape& src, const SampledShape& dst, const AffinityParameters& params,
-                             const PipelineOptions& o, double src_unit, int threads, MatchResult& out,
-                             std::vector<SpectralSolution>& solutions) {
+                             const PipelineOptions& o, double src_unit, int threads, int improve_best,
+                             MatchResult& out, std::vector<SpectralSolution>& solutions) {
+  const int n = static_cast<int>(sets.size());
   std::vector<ImprovedHypothesis> solved(sets.size());
-  parallel_for_each(static_cast<int>(sets.size()), threads, [&](int h) {
-    solved[h] = solve_and_improve(sets[h], src, dst, params, o.candidates, o.solve, o.reassignment, src_unit);
-  });
+  if (improve_best <= 0 || improve_best >= n) {
+    parallel_for_each(n, threads, [&](int h) {
+      solved[h] = solve_and_improve(sets[h], src, dst, params, o.candidates, o.solve, o.reassignment, src_unit);
+    });
+  } else {
+    parallel_for_each(n, threads, [&](int h) {
+      solved[h].solution = solve_candidates(sets[h], src, dst, params, o.solve, src_unit);
+    });
+    std::vector<int> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      return solved[a].solution.score.consistency > solved[b].solution.score.consistency;
+    });
+    parallel_for_each(improve_best, threads, [&](int i) {
+      const int h = order[i];
+      solved[h] = improve_solution(std::move(solved[h].solution), src, dst, params, o.candidates, o.solve,
+                                   o.reassignment, src_unit);
+    });
+  }
   for (size_t h = 0; h < sets.size(); ++h) {
     reports[h].reassignments = solved[h].reassignments;
     reports[h].orientation_rounds = solved[h].orientation_rounds;
@@ -264,8 +281,10 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   const SampledShape src_shape{src.mesh, S.base_vertices, E.src_distances, src.normals};
   const SampledShape dst_shape{dst.mesh, T.base_vertices, E.dst_distances, dst.normals};
   std::vector<SpectralSolution> solutions;
-  auto solve_batch = [&](const std::vector<CandidateSet>& sets, std::vector<HypothesisReport> reports) {
-    solve_hypotheses(sets, std::move(reports), src_shape, dst_shape, params, o, src_unit, threads, out, solutions);
+  auto solve_batch = [&](const std::vector<CandidateSet>& sets, std::vector<HypothesisReport> reports,
+                         int improve_best) {
+    solve_hypotheses(sets, std::move(reports), src_shape, dst_shape, params, o, src_unit, threads, improve_best,
+                     out, solutions);
   };
   auto scores = [&] {
     std::vector<SolutionScore> s;
@@ -281,7 +300,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     reports[h].mirror = E.alignment.hypotheses[h].mirror;
     sets[h] = nearest_candidates(E.alignment.aligned_src(h), E.alignment.dst_points, o.candidates);
   }
-  solve_batch(sets, reports);
+  solve_batch(sets, reports, o.reassignment.hypotheses);
 
   // 4. Compose the most consistent solution with the source's self-maps (symmetry.h).
   if (o.symmetry.max_self_maps > 0) {
@@ -300,7 +319,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
       reports.push_back(report);
       sets.push_back(std::move(c.candidates));
     }
-    solve_batch(sets, reports);
+    solve_batch(sets, reports, 0);  // each composition is a candidate in its own right
   }
 
   // 5. Choose among all solutions (selection.h).

@@ -30,6 +30,10 @@ struct ReassignmentOptions {
   /// An oriented round is kept only if its consistency is at least the current one's divided by
   /// this factor (>= 1): a cleaner orientation may cost a little consistency, not much.
   double orientation_consistency_factor = 1.25;
+  /// Alignment hypotheses that go through the rounds: the most consistent after their first
+  /// solve (0 = all). The rounds cost about four solves per hypothesis, and a hypothesis far
+  /// behind after its first solve has not been seen to catch up.
+  int hypotheses = 3;
 };
 
 /// A solution after improvement, with the number of rounds that were kept.
@@ -150,17 +154,26 @@ struct ImprovedHypothesis {
   int orientation_rounds = 0;  ///< kept oriented rounds
 };
 
+/// \brief A first solution through improve_by_reassignment(), then improve_by_orientation().
+inline ImprovedHypothesis improve_solution(SpectralSolution first, const SampledShape& A, const SampledShape& B,
+                                           const AffinityParameters& params, const CandidateOptions& candidates,
+                                           const SolveOptions& solve, const ReassignmentOptions& options,
+                                           double length_unit) {
+  ImprovedSolution plain =
+      improve_by_reassignment(std::move(first), A, B, params, candidates, solve, options, length_unit);
+  ImprovedSolution oriented =
+      improve_by_orientation(std::move(plain.solution), A, B, params, candidates, solve, options, length_unit);
+  return {std::move(oriented.solution), plain.rounds_kept, oriented.rounds_kept};
+}
+
 /// \brief One hypothesis from its candidate set to its final solution: solve_candidates(), then
-/// improve_by_reassignment(), then improve_by_orientation().
+/// improve_solution().
 inline ImprovedHypothesis solve_and_improve(const CandidateSet& P, const SampledShape& A, const SampledShape& B,
                                             const AffinityParameters& params, const CandidateOptions& candidates,
                                             const SolveOptions& solve, const ReassignmentOptions& options,
                                             double length_unit) {
-  ImprovedSolution plain = improve_by_reassignment(solve_candidates(P, A, B, params, solve, length_unit), A, B,
-                                                   params, candidates, solve, options, length_unit);
-  ImprovedSolution oriented =
-      improve_by_orientation(std::move(plain.solution), A, B, params, candidates, solve, options, length_unit);
-  return {std::move(oriented.solution), plain.rounds_kept, oriented.rounds_kept};
+  return improve_solution(solve_candidates(P, A, B, params, solve, length_unit), A, B, params, candidates, solve,
+                          options, length_unit);
 }
 
 }  // namespace spectral_corr

@@ -134,9 +134,9 @@ def match(*meshes, progress=None, **options) -> MatchResult:
     or int dtype, F: #F by 3 integer vertex indices (0-based); both are copied.
     Options, by keyword (the CLI's names and defaults, see :func:`default_options`): samples,
     radius, k, c, relative_tolerance, area_scale, neighbourhood, geodesics ("heat",
-    "heat-direct", "exact"), hypotheses, reassign, orient_rounds, symmetry_maps, self_alignments,
-    refine, refine_neighbours, refine_unweighted, zoomout, zoomout_start, zoomout_step,
-    dense_anchors, orient_neighbours, orient_skip, seed, threads, paper.
+    "heat-direct", "exact", "fast-heat"), hypotheses, reassign, orient_rounds, improve_hypotheses,
+    symmetry_maps, self_alignments, refine, refine_neighbours, refine_unweighted, zoomout,
+    zoomout_start, zoomout_step, zoomout_global, dense_anchors, orient_neighbours, orient_skip, seed, threads, paper.
     ``progress``: optional callable, called with a short line at the start of each stage.
     Returns a :class:`MatchResult`. Raises TypeError (unknown option, wrong type), ValueError
     (option out of the CLI's range; a mesh that is empty, has non-finite coordinates, indices
