@@ -21,7 +21,7 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.environ.get("SC_SHARED_DATA", os.path.join(HERE, "..", "..", "shared", "data"))
-STAGES = ["sampling", "assignment", "refinement", "dense", "total"]
+STAGES = ["sampling", "assignment", "refinement", "dense", "spectral refinement", "total"]
 
 
 def read_off_gz(path):
@@ -73,7 +73,8 @@ def run(binary, src, dst, threads, extra=()):
     r = {"wall": float(m.group(1)), "rss_mb": int(m.group(2)) / 1024.0}
     line = re.search(r"time \(s\): (.*)", p.stderr).group(1)
     for s in STAGES:
-        r[s] = float(re.search(re.escape(s) + r" ([\d.]+)", line).group(1))
+        m = re.search(r"(?:^|, )" + re.escape(s) + r" ([\d.]+)", line)
+        r[s] = float(m.group(1)) if m else 0.0  # a stage an older binary does not have
     r["nv"] = int(re.search(r"\((\d+) vertices, \d+ base pairs\)", p.stderr).group(1))
     return r
 
