@@ -288,7 +288,7 @@ class ShapeLoader {
     ++counters.prepared;
     set_vertices(i, prepared->mesh.num_vertices());
     log_.detail("prepared " + shape.path + " (" + std::to_string(prepared->mesh.num_vertices()) + " vertices) in " +
-                fixed(prepared->setup_seconds + prepared->sampling_seconds, 2) + " s");
+                fixed(prepared->setup_seconds + prepared->sampling_seconds + prepared->basis_seconds, 2) + " s");
     return prepared;
   }
 

@@ -76,7 +76,8 @@ MatchResult match(const Mesh& src, const Mesh& dst, const PipelineOptions& optio
   validate_mesh(src, "source mesh");
   validate_mesh(dst, "target mesh");
   if (options.progress)
-    options.progress("building geodesic solvers (" + to_string(options.geodesics) + "), sampling base vertices");
+    options.progress("building geodesic solvers (" + to_string(options.geodesics) + "), sampling base vertices" +
+                     (options.zoomout.final_size > 0 ? ", Laplace-Beltrami bases" : ""));
   // The two shapes are independent: prepare them side by side when threads allow.
   PreparedShape S, T;
   parallel_invoke(
@@ -84,10 +85,12 @@ MatchResult match(const Mesh& src, const Mesh& dst, const PipelineOptions& optio
       [&] { T = prepare_shape(dst, options, "target mesh"); });
   const double setup = std::max(S.setup_seconds, T.setup_seconds);
   const double sampling = std::max(S.sampling_seconds, T.sampling_seconds);
+  const double basis = std::max(S.basis_seconds, T.basis_seconds);
   const double prepared = detail::seconds_since(t0);
   MatchResult result = match_prepared(std::move(S), std::move(T), options);
   result.timings.geodesic_setup = setup;
   result.timings.sampling = sampling;
+  result.timings.spectral_refinement += basis;  // the bases are computed per shape
   result.timings.total += prepared;
   return result;
 }

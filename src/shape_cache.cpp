@@ -116,7 +116,13 @@ std::string payload_of(const PreparedShape& s, const std::vector<std::string>& n
   w.put_matrix(s.embedding.mds.points);
   w.put_matrix(s.embedding.mds.eigenvalues);
   w.put_matrix(s.normals);
+  w.put_matrix(s.basis.functions);
+  w.put_matrix(s.basis.values);
+  w.put_matrix(s.basis.mass);
+  w.put_matrix(Eigen::VectorXi(Eigen::Map<const Eigen::VectorXi>(s.basis.vertices.data(),
+                                                                 static_cast<Eigen::Index>(s.basis.vertices.size()))));
   w.put<double>(s.sampling_seconds);
+  w.put<double>(s.basis_seconds);
   w.put<std::uint64_t>(notes.size());
   for (const auto& n : notes) w.put_string(n);
   return std::move(w.bytes);
@@ -140,7 +146,14 @@ CachedShape shape_from_payload(Reader& r) {
   r.get_matrix(s.embedding.mds.points);
   r.get_matrix(s.embedding.mds.eigenvalues);
   r.get_matrix(s.normals);
+  r.get_matrix(s.basis.functions);
+  r.get_matrix(s.basis.values);
+  r.get_matrix(s.basis.mass);
+  Eigen::VectorXi basis_vertices;
+  r.get_matrix(basis_vertices);
+  s.basis.vertices.assign(basis_vertices.data(), basis_vertices.data() + basis_vertices.size());
   s.sampling_seconds = r.get<double>();
+  s.basis_seconds = r.get<double>();
   const auto num_notes = r.get<std::uint64_t>();
   for (std::uint64_t i = 0; i < num_notes; ++i) c.notes.push_back(r.get_string());
   if (r.pos != r.bytes.size()) throw IoError(r.path + ": shape cache entry has trailing bytes");
@@ -153,7 +166,11 @@ void check_consistent(const PreparedShape& s, const std::string& path) {
   bool ok = s.mesh.V.cols() == 3 && s.mesh.F.cols() == 3 && s.components.mask.size() == nv &&
             s.sampling.distances.rows() == n && s.sampling.distances.cols() == nv && s.normals.rows() == nv &&
             s.normals.cols() == 3 && (s.embedding.distances.size() == 0 || s.embedding.distances.rows() == n);
+  const LaplaceBasis& b = s.basis;
+  ok = ok && b.functions.rows() == static_cast<Eigen::Index>(b.vertices.size()) && b.mass.size() == b.functions.rows() &&
+       b.values.size() == b.functions.cols();
   for (int v : s.sampling.base_vertices) ok = ok && v >= 0 && v < nv;
+  for (int v : b.vertices) ok = ok && v >= 0 && v < nv;
   if (s.mesh.F.size() > 0) ok = ok && s.mesh.F.minCoeff() >= 0 && s.mesh.F.maxCoeff() < nv;
   if (!ok) throw IoError(path + ": shape cache entry is inconsistent (sizes or indices disagree)");
 }
@@ -174,7 +191,7 @@ std::string describe_shape_options(const PipelineOptions& o) {
   char radius[64];
   std::snprintf(radius, sizeof radius, "%.17g", o.radius_factor);
   return "geodesics=" + to_string(o.geodesics) + " samples=" + std::to_string(o.num_samples) + " radius=" + radius +
-         " seed=" + std::to_string(o.seed);
+         " seed=" + std::to_string(o.seed) + " basis=" + std::to_string(o.zoomout.final_size);
 }
 
 std::string shape_cache_file_name(const ShapeCacheKey& key) {

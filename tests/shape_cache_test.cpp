@@ -46,13 +46,16 @@ TEST_CASE("describe_shape_options names exactly the options of the per-shape wor
   p.candidates.k = 9;  // per pair only
   p.refinement.iterations = 1;
   p.threads = 1;
+  p.zoomout.initial_size = 10;  // the basis size is the final one
+  p.zoomout.step = 2;
   CHECK(describe_shape_options(p) == base);
-  for (int field = 0; field < 4; ++field) {
+  for (int field = 0; field < 5; ++field) {
     p = o;
     if (field == 0) p.num_samples = 123;
     if (field == 1) p.radius_factor = 0.05;
     if (field == 2) p.seed = 3;
     if (field == 3) p.geodesics = GeodesicMethod::Exact;
+    if (field == 4) p.zoomout.final_size = 60;
     CHECK(describe_shape_options(p) != base);
   }
 }
@@ -73,6 +76,10 @@ TEST_CASE("a prepared shape read back from the cache gives the same map", "[shap
   CHECK_FALSE(ca.shape.solver);  // not stored: built again when needed
   CHECK((ca.shape.sampling.distances.array() == A.sampling.distances.array()).all());
   CHECK(ca.shape.sampling.base_vertices == A.sampling.base_vertices);
+  REQUIRE(A.basis.functions.cols() == o.zoomout.final_size);
+  CHECK((ca.shape.basis.functions.array() == A.basis.functions.array()).all());
+  CHECK((ca.shape.basis.values.array() == A.basis.values.array()).all());
+  CHECK(ca.shape.basis.vertices == A.basis.vertices);
   cb.shape.solver = std::make_shared<const GeodesicSolver>(cb.shape.mesh, o.geodesics);
   const MatchResult direct = match_prepared(A, B, o), cached = match_prepared(ca.shape, cb.shape, o);
   CHECK((direct.map.array() == cached.map.array()).all());

@@ -184,20 +184,34 @@ void report_samplings(const BasicPreparedShape<Solver>& src, const BasicPrepared
                             ", target " + std::to_string(out.num_dst_samples) + "): mesh too small");
 }
 
-/// \brief The dense map refined by ZoomOut in the Laplace–Beltrami bases of both shapes'
-/// largest components (computed side by side).
-inline ZoomOutResult spectral_refinement(const Mesh& src, const Eigen::VectorXi& src_mask, const Mesh& dst,
-                                         const Eigen::VectorXi& dst_mask, const VertexMap& map,
-                                         const PipelineOptions& o, int threads) {
-  LaplaceBasisOptions basis_options;
-  basis_options.size = o.zoomout.final_size;
-  LaplaceBasis src_basis, dst_basis;
-  parallel_invoke(
-      threads >= 2, [&] { src_basis = laplace_basis(cotan_laplacian(src, src_mask), basis_options); },
-      [&] { dst_basis = laplace_basis(cotan_laplacian(dst, dst_mask), basis_options); });
-  return zoomout(src_basis, dst_basis, map, o.zoomout, threads);
+/// The options of a shape's Laplace–Beltrami basis: as many functions as ZoomOut's final size.
+inline LaplaceBasisOptions basis_options(const PipelineOptions& o) {
+  LaplaceBasisOptions b;
+  b.size = o.zoomout.final_size;
+  return b;
 }
 
+/// \brief The dense map refined by ZoomOut in the Laplace–Beltrami bases the two shapes were
+/// prepared with (prepare_shape_with).
+/// \throw InvalidInputError when a shape's basis is not the one \p o asks for (a shape prepared
+///        with other zoomout options)
+template <class Solver>
+ZoomOutResult spectral_refinement(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                                  const VertexMap& map, const PipelineOptions& o, int threads) {
+  auto check = [&](const BasicPreparedShape<Solver>& s, const char* which) {
+    const Eigen::Index n = s.components.mask.sum();
+    const Eigen::Index want = std::min<Eigen::Index>(o.zoomout.final_size, n - 1);
+    if (s.basis.functions.cols() != want || static_cast<Eigen::Index>(s.basis.vertices.size()) != n)
+      throw InvalidInputError(std::string("match_prepared: the ") + which + " shape has a Laplace-Beltrami basis of " +
+                              std::to_string(s.basis.functions.cols()) + " functions on " +
+                              std::to_string(s.basis.vertices.size()) + " vertices, the options ask for " +
+                              std::to_string(want) + " on " + std::to_string(n) +
+                              " (prepare it with the zoomout size of the pair)");
+  };
+  check(src, "source");
+  check(dst, "target");
+  return zoomout(src.basis, dst.basis, map, o.zoomout, threads);
+}
 
 /// \brief Steps 6 and 7 of the pipeline: refine the anchors of the chosen solution, then extend
 /// them to the dense map; \p release_rows is called once the anchors hold every sampling row
@@ -316,8 +330,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   if (o.zoomout.final_size > 0) {
     t0 = clock::now();
     if (o.progress) o.progress("spectral refinement (ZoomOut)");
-    ZoomOutResult refined =
-        spectral_refinement(src.mesh, src.components.mask, dst.mesh, dst.components.mask, out.map, o, threads);
+    ZoomOutResult refined = spectral_refinement(src, dst, out.map, o, threads);
     if (refined.rejected)
       out.warnings.push_back("spectral refinement rejected: its map fits a functional map worse (residual " +
                              std::to_string(refined.residual) + ") than the dense map (" +
@@ -332,7 +345,8 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
 }  // namespace detail
 
 /// \brief One shape's own work over a caller-provided geodesic solver: length unit, largest
-/// component, even sampling (with its geodesic rows), base-vertex embedding (MDS), normals.
+/// component, even sampling (with its geodesic rows), base-vertex embedding (MDS), normals and,
+/// when the spectral refinement is on, the Laplace–Beltrami basis of the largest component.
 /// Nothing here depends on the shape it will be matched to.
 /// \param mesh    V #V by 3, F #F by 3
 /// \param solver  built on \p mesh (see match_with for the Solver concept); kept in the result
@@ -349,9 +363,14 @@ BasicPreparedShape<Solver> prepare_shape_with(Mesh mesh, std::shared_ptr<const S
   // fewer than 4 base vertices: match_prepared says so for the pair (naming both counts)
   if (out.sampling.base_vertices.size() >= 4) out.embedding = embed_base_vertices(out.sampling);
   out.normals = vertex_normals(mesh);
+  out.sampling_seconds = detail::seconds_since(t0);
+  if (o.zoomout.final_size > 0 && out.sampling.base_vertices.size() >= 4) {
+    const auto t1 = std::chrono::steady_clock::now();
+    out.basis = laplace_basis(cotan_laplacian(mesh, out.components.mask), detail::basis_options(o));
+    out.basis_seconds = detail::seconds_since(t1);
+  }
   out.mesh = std::move(mesh);
   out.solver = std::move(solver);
-  out.sampling_seconds = detail::seconds_since(t0);
   return out;
 }
 
@@ -396,10 +415,13 @@ MatchResult match_with(const Mesh& src, const Solver& src_solver, const Mesh& ds
       resolve_threads(o.threads) >= 2,
       [&] { S = prepare_shape_with(src, std::shared_ptr<const Solver>(std::shared_ptr<const Solver>(), &src_solver), o); },
       [&] { T = prepare_shape_with(dst, std::shared_ptr<const Solver>(std::shared_ptr<const Solver>(), &dst_solver), o); });
-  const double sampling = detail::seconds_since(t_start);
+  const double prepared = detail::seconds_since(t_start);
+  const double sampling = std::max(S.sampling_seconds, T.sampling_seconds);
+  const double basis = std::max(S.basis_seconds, T.basis_seconds);
   MatchResult result = match_prepared_with(std::move(S), std::move(T), o);
   result.timings.sampling = sampling;
-  result.timings.total += sampling;
+  result.timings.spectral_refinement += basis;  // the bases are computed per shape
+  result.timings.total += prepared;
   return result;
 }
 

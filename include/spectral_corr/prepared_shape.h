@@ -2,7 +2,8 @@
 /// \file prepared_shape.h
 /// \brief One shape's own work, done once however many pairs it appears in: its geodesic solver
 /// (the factorization), its even sampling with the geodesic rows of the base vertices, its
-/// base-vertex embedding (MDS), vertex normals, length unit and largest-component mask.
+/// base-vertex embedding (MDS), vertex normals, length unit, largest-component mask and the
+/// Laplace–Beltrami eigenbasis of the spectral refinement.
 ///
 /// Built by prepare_shape() (pipeline.h), consumed by match_prepared() (pipeline.h), kept on disk
 /// by shape_cache.h. Plain data: a prepared shape may be shared by several pairs matched at the
@@ -13,6 +14,7 @@
 
 #include <spectral_corr/embedding.h>
 #include <spectral_corr/geodesics.h>
+#include <spectral_corr/laplace_basis.h>
 #include <spectral_corr/sampling.h>
 #include <spectral_corr/types.h>
 
@@ -35,8 +37,13 @@ struct BasicPreparedShape {
   Sampling sampling;            ///< #N base vertices and their #N by #V geodesic rows
   ShapeEmbedding embedding;     ///< base-to-base distances and their MDS (empty when #N < 4)
   Eigen::MatrixXd normals;      ///< #V by 3 unit vertex normals (vertex_normals)
+  /// The first min(zoomout.final_size, #n - 1) Laplace–Beltrami eigenfunctions of the largest
+  /// component's #n vertices (laplace_basis.h), which the spectral refinement of every pair uses;
+  /// empty when the refinement is off (zoomout.final_size 0) or the shape has < 4 base vertices.
+  LaplaceBasis basis;
   double setup_seconds = 0;     ///< wall time of building the solver (0 when it was given)
   double sampling_seconds = 0;  ///< wall time of sampling, embedding and normals
+  double basis_seconds = 0;     ///< wall time of the Laplace–Beltrami basis
 };
 
 /// A prepared shape with the library's CGAL geodesic solver.

@@ -12,12 +12,14 @@
 ///   str per-shape options            describe_shape_options() of the writer
 ///   u64 payload size, u64 payload hash (content_hash of the payload bytes)
 ///   payload: the mesh, unit, component mask, sampling (base vertices, #N by #V rows, radius),
-///            embedding, normals, notes (str = u64 length + bytes; matrices = i64 rows, i64 cols,
+///            embedding, normals, Laplace–Beltrami basis (#n by k functions, k values, #n masses,
+///            #n vertices), timings, notes (str = u64 length + bytes; matrices = i64 rows, i64 cols,
 ///            column-major values)
 /// Everything is checked on load: any difference in the header, a truncated file or a payload
 /// whose hash differs is an IoError, so that a corrupt or stale entry is recomputed, never
 /// trusted. Files are written atomically (temporary file + rename). An entry of a #V-vertex shape
-/// with #N base vertices takes about 8 #N #V bytes (16 MB at 400 x 5000).
+/// with #N base vertices and a k-function basis takes about 8 (#N + k) #V bytes (21 MB at
+/// 400 + 120 x 5000).
 ///
 /// Bump shape_cache_format whenever a per-shape stage changes what it computes or stores: the
 /// library version alone does not change between commits.
@@ -32,14 +34,15 @@
 namespace spectral_corr {
 
 /// Version of the cache file format (and of the per-shape computations it stores).
-inline constexpr std::uint32_t shape_cache_format = 1;
+/// 2: the Laplace–Beltrami basis.
+inline constexpr std::uint32_t shape_cache_format = 2;
 
 /// \brief A 64-bit hash of \p bytes (word-wise FNV-style multiply and xor-shift: not
 /// cryptographic; every change confined to one 8-byte word changes it).
 std::uint64_t content_hash(const std::string& bytes);
 
 /// \brief The options that change a prepared shape, and only those, as one line
-/// (e.g. "geodesics=heat samples=400 radius=0 seed=0"): same line, same prepared shape.
+/// (e.g. "geodesics=heat samples=400 radius=0 seed=0 basis=120"): same line, same prepared shape.
 std::string describe_shape_options(const PipelineOptions& options);
 
 /// What a cache entry must match to be used.
