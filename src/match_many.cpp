@@ -63,11 +63,19 @@ class ShapeStore {
   std::vector<std::shared_future<std::shared_ptr<const PreparedShape>>> shapes_;
 };
 
+/// Thrown out of a running pair's progress function once ManyPairsOptions::cancel reads true.
+struct PairCancelled : std::exception {
+  const char* what() const noexcept override { return "cancelled"; }
+};
+
 /// Run \p work, turning an exception into the outcome's error and message.
 template <class Work>
 void run_guarded(PairOutcome& out, Work&& work) {
   try {
     work();
+  } catch (const PairCancelled& e) {
+    out.error = PairError::Cancelled;
+    out.message = e.what();
   } catch (const InvalidInputError& e) {
     out.error = PairError::InvalidInput;
     out.message = e.what();
@@ -104,6 +112,12 @@ void match_many(int num_shapes, const std::vector<std::pair<int, int>>& pairs, c
   PipelineOptions pair_options = options;
   pair_options.threads = std::max(1, threads / jobs);
   if (jobs > 1) pair_options.progress = nullptr;  // not called from several threads at once
+  if (many.cancel && many.cancel_running) {
+    pair_options.progress = [inner = pair_options.progress, cancel = many.cancel](const std::string& line) {
+      if (cancel->load()) throw PairCancelled();
+      if (inner) inner(line);
+    };
+  }
   ShapeStore store(num_shapes, pairs, prepare);
   std::mutex done_mutex;
   parallel_for_each(static_cast<int>(pairs.size()), jobs, [&](int p) {

@@ -198,8 +198,8 @@ std::string shape_cache_file_name(const ShapeCacheKey& key) {
   return hex64(key.mesh_hash) + "-" + hex64(content_hash(key.options)) + ".scshape";
 }
 
-void save_prepared_shape(const std::string& path, const PreparedShape& shape, const ShapeCacheKey& key,
-                         const std::vector<std::string>& notes) {
+std::string prepared_shape_to_bytes(const PreparedShape& shape, const ShapeCacheKey& key,
+                                    const std::vector<std::string>& notes) {
   const std::string payload = payload_of(shape, notes);
   Writer w;
   w.bytes.append(kMagic, sizeof kMagic);
@@ -211,11 +211,10 @@ void save_prepared_shape(const std::string& path, const PreparedShape& shape, co
   w.put<std::uint64_t>(payload.size());
   w.put<std::uint64_t>(content_hash(payload));
   w.bytes += payload;
-  write_file_atomically(path, w.bytes);
+  return std::move(w.bytes);
 }
 
-CachedShape load_prepared_shape(const std::string& path, const ShapeCacheKey& key) {
-  const std::string bytes = read_whole_file(path);
+CachedShape prepared_shape_from_bytes(const std::string& bytes, const ShapeCacheKey& key, const std::string& path) {
   Reader r{bytes, 0, path};
   r.need(sizeof kMagic);
   if (std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) throw IoError(path + ": not a shape cache entry");
@@ -241,6 +240,15 @@ CachedShape load_prepared_shape(const std::string& path, const ShapeCacheKey& ke
   CachedShape c = shape_from_payload(r);
   check_consistent(c.shape, path);
   return c;
+}
+
+void save_prepared_shape(const std::string& path, const PreparedShape& shape, const ShapeCacheKey& key,
+                         const std::vector<std::string>& notes) {
+  write_file_atomically(path, prepared_shape_to_bytes(shape, key, notes));
+}
+
+CachedShape load_prepared_shape(const std::string& path, const ShapeCacheKey& key) {
+  return prepared_shape_from_bytes(read_whole_file(path), key, path);
 }
 
 }  // namespace spectral_corr

@@ -114,3 +114,24 @@ TEST_CASE("match_many: once cancelled, no further pair starts", "[match_many]") 
   }, many);
   CHECK(errors == std::vector<PairError>{PairError::None, PairError::Cancelled, PairError::Cancelled});
 }
+
+TEST_CASE("match_many: with cancel_running a running pair stops at its next stage", "[match_many]") {
+  const std::vector<Mesh> shapes = three_shapes();
+  std::atomic<bool> cancel{false};
+  ManyPairsOptions many;
+  many.jobs = 1;
+  many.cancel = &cancel;
+  many.cancel_running = true;
+  PipelineOptions o = small_options();
+  std::vector<std::string> stages;
+  o.progress = [&](const std::string& line) {
+    stages.push_back(line);
+    if (line.find("dense map") != std::string::npos) cancel = true;  // from inside the first pair
+  };
+  std::vector<PairError> errors;
+  auto prepare = [&](int i) { return std::make_shared<const PreparedShape>(prepare_shape(shapes[i], o)); };
+  match_many(3, {{0, 1}, {1, 2}}, prepare, o, [&](PairOutcome&& out) { errors.push_back(out.error); }, many);
+  CHECK(errors == std::vector<PairError>{PairError::Cancelled, PairError::Cancelled});
+  REQUIRE_FALSE(stages.empty());
+  CHECK(stages.back().find("dense map") != std::string::npos);  // no stage after it started
+}

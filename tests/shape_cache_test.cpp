@@ -85,6 +85,15 @@ TEST_CASE("a prepared shape read back from the cache gives the same map", "[shap
   CHECK((direct.map.array() == cached.map.array()).all());
   CHECK(direct.base_dst == cached.base_dst);
   CHECK(direct.warnings == cached.warnings);
+  // the same entry through bytes in memory (what the Python package pickles)
+  const std::string bytes = prepared_shape_to_bytes(A, ka, {"a note"});
+  CHECK(bytes == sc_test::read_file(dir / "a"));
+  const CachedShape from_bytes = prepared_shape_from_bytes(bytes, ka, "pickled");
+  CHECK((from_bytes.shape.basis.functions.array() == A.basis.functions.array()).all());
+  CHECK(from_bytes.notes == ca.notes);
+  CHECK_THROWS_WITH(prepared_shape_from_bytes(bytes.substr(0, bytes.size() - 1), ka, "pickled"),
+                    Catch::Contains("pickled: shape cache entry is truncated"));
+  CHECK_THROWS_WITH(prepared_shape_from_bytes(bytes, kb, "pickled"), Catch::Contains("another mesh"));
 }
 
 TEST_CASE("a corrupt, truncated or stale cache entry is rejected, saying why", "[shape_cache]") {

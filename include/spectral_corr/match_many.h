@@ -31,8 +31,11 @@ struct ManyPairsOptions {
   /// depend on it.
   int jobs = 0;
   /// When set: once it reads true, no further pair starts (those left get PairError::Cancelled);
-  /// pairs already running finish.
+  /// pairs already running finish, unless cancel_running.
   const std::atomic<bool>* cancel = nullptr;
+  /// With `cancel`: pairs already running stop too, at the start of their next stage (as a
+  /// throwing progress function stops match()), with PairError::Cancelled.
+  bool cancel_running = false;
 };
 
 /// Which exception ended a pair (the CLI maps them to its messages).

@@ -62,6 +62,17 @@ struct CachedShape {
   std::vector<std::string> notes;  ///< e.g. the reader's warnings when the entry was made
 };
 
+/// \brief The bytes of a cache entry of \p shape without its solver (what save_prepared_shape
+/// writes): e.g. to send a prepared shape to another process.
+/// \param notes  short lines stored with it
+std::string prepared_shape_to_bytes(const PreparedShape& shape, const ShapeCacheKey& key,
+                                    const std::vector<std::string>& notes = {});
+
+/// \brief A prepared shape from the bytes of an entry, checked as load_prepared_shape checks a file.
+/// \param where  names the bytes in error messages (a path, "pickled prepared shape")
+/// \throw IoError as load_prepared_shape
+CachedShape prepared_shape_from_bytes(const std::string& bytes, const ShapeCacheKey& key, const std::string& where);
+
 /// \brief Write \p shape (without its solver) to \p path, atomically.
 /// \param notes  short lines stored with it (returned by load_prepared_shape)
 /// \throw IoError naming the path and the system error
