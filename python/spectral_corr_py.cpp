@@ -3,6 +3,9 @@
 // under the CLI's flag names (their defaults are the library's), the meshes are validated by the
 // same library calls, and spectral_corr::match runs with the GIL released. The public Python face
 // (mesh duck-typing, array conversion, result classes) is python/spectral_corr/__init__.py.
+// Many pairs: match_many (spectral_corr::match_many), and prepare_shape / match_prepared over a
+// picklable PreparedShape (its bytes are a shape cache entry, shape_cache.h) for schedulers such
+// as Dask (python/spectral_corr/dask.py).
 #include <spectral_corr/spectral_corr.h>
 
 #include <nanobind/eigen/dense.h>
@@ -12,11 +15,15 @@
 #include <nanobind/stl/vector.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cstdio>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace nb = nanobind;
@@ -30,6 +37,7 @@ namespace {
 using PointArray = nb::ndarray<const double, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
 using TriangleArray = nb::ndarray<const std::int32_t, nb::shape<-1, 3>, nb::c_contig, nb::device::cpu>;
 using IndexArray = nb::ndarray<const std::int32_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using PairArray = nb::ndarray<const std::int32_t, nb::shape<-1, 2>, nb::c_contig, nb::device::cpu>;
 using RowMatrixX3d = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 using RowMatrixX3i = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
@@ -340,6 +348,199 @@ nb::dict match(const PointArray& V_src, const TriangleArray& F_src, const PointA
   return result_dict(r, o, std::move(warnings));
 }
 
+// ---- many pairs ------------------------------------------------------------------------------
+
+/// The per-shape warnings of \p src and \p dst (once when they are the same shape).
+std::vector<std::string> shape_notes(const std::vector<std::vector<std::string>>& notes, int src, int dst) {
+  std::vector<std::string> w = notes[src];
+  if (dst != src) w.insert(w.end(), notes[dst].begin(), notes[dst].end());
+  return w;
+}
+
+const char* error_kind(sc::PairError e) {
+  switch (e) {
+    case sc::PairError::InvalidInput: return "invalid input";
+    case sc::PairError::Io: return "io";
+    case sc::PairError::Solver: return "numerical failure";
+    case sc::PairError::OutOfMemory: return "out of memory";
+    case sc::PairError::Cancelled: return "cancelled";
+    default: return "internal error";
+  }
+}
+
+/// \brief Run \p work (no GIL) on a second thread while this one, with the GIL every 0.1 s, runs
+/// Python's signal handlers; on Ctrl-C it sets \p cancel and waits for \p work to return.
+/// \return whether a Python exception (KeyboardInterrupt) is pending
+template <class Work>
+bool run_interruptible(std::atomic<bool>& cancel, Work&& work) {
+  std::atomic<bool> finished{false};
+  bool interrupted = false;
+  nb::gil_scoped_release no_gil;
+  sc::parallel_invoke(
+      true,
+      [&] {
+        for (int tick = 1; !finished; ++tick) {
+          std::this_thread::sleep_for(std::chrono::milliseconds(10));
+          if (tick % 10 != 0 || interrupted) continue;
+          nb::gil_scoped_acquire gil;
+          if (PyErr_CheckSignals() != 0) {
+            interrupted = true;
+            cancel = true;
+          }
+        }
+      },
+      [&] {
+        try {
+          work();
+        } catch (...) {
+          finished = true;
+          throw;
+        }
+        finished = true;
+      });
+  return interrupted;
+}
+
+/// spectral_corr::match_many over meshes in memory: each shape validated and oriented as match()
+/// does, prepared once; one dict per pair (a result, or {"error", "message"}). Shape i is named
+/// "shape ids[i]" in messages.
+nb::list match_many(const std::vector<PointArray>& Vs, const std::vector<TriangleArray>& Fs,
+                    const std::vector<int>& ids, const PairArray& P, const nb::dict& kwargs, int jobs) {
+  sc::PipelineOptions o = options_from(kwargs);
+  if (Vs.size() != Fs.size() || Vs.size() != ids.size())
+    throw nb::value_error("match_many: as many vertex arrays, face arrays and ids as shapes");
+  std::vector<sc::Mesh> meshes;
+  for (size_t i = 0; i < Vs.size(); ++i) meshes.push_back(to_mesh(Vs[i], Fs[i]));
+  std::vector<std::pair<int, int>> pairs;
+  for (size_t p = 0; p < P.shape(0); ++p) pairs.emplace_back(P(p, 0), P(p, 1));
+  std::vector<std::vector<std::string>> notes(meshes.size());
+  auto prepare_one = [&](int i) {
+    const std::string where = "shape " + std::to_string(ids[i]);
+    prepare(meshes[i], where, notes[i]);  // each shape is prepared at most once: no race
+    return std::make_shared<const sc::PreparedShape>(sc::prepare_shape(meshes[i], o, where));
+  };
+  std::vector<sc::PairOutcome> outcomes(pairs.size());
+  std::atomic<bool> cancel{false};
+  sc::ManyPairsOptions many;
+  many.jobs = jobs;
+  many.cancel = &cancel;
+  many.cancel_running = true;
+  const bool interrupted = run_interruptible(cancel, [&] {
+    sc::match_many(static_cast<int>(meshes.size()), pairs, prepare_one, o,
+                   [&](sc::PairOutcome&& out) { outcomes[out.pair] = std::move(out); }, many);
+  });
+  if (interrupted) throw nb::python_error();  // the pending KeyboardInterrupt
+  nb::list out;
+  for (size_t p = 0; p < pairs.size(); ++p) {
+    sc::PairOutcome& oc = outcomes[p];
+    if (oc.ok()) {
+      out.append(result_dict(oc.result, o, shape_notes(notes, pairs[p].first, pairs[p].second)));
+    } else {
+      nb::dict d;
+      d["error"] = error_kind(oc.error);
+      d["message"] = oc.message;
+      out.append(d);
+    }
+  }
+  return out;
+}
+
+/// A prepared shape for Python: the library's, with the key it was prepared under (checked
+/// against each pair's options), the repairs made to it, and its solver built on first use as
+/// a target (it is not pickled).
+struct PyPreparedShape {
+  std::shared_ptr<sc::PreparedShape> shape;
+  sc::ShapeCacheKey key;
+  std::vector<std::string> notes;
+  bool from_cache = false;
+  std::shared_ptr<std::mutex> solver_mutex = std::make_shared<std::mutex>();
+
+  /// The cache entry's bytes.
+  nb::bytes to_bytes() const {
+    std::string b;
+    {
+      nb::gil_scoped_release no_gil;
+      b = sc::prepared_shape_to_bytes(*shape, key, notes);
+    }
+    return nb::bytes(b.data(), b.size());
+  }
+};
+
+/// The key of a mesh in memory: a hash of its arrays' bytes (as given) and the per-shape options.
+sc::ShapeCacheKey memory_key(const PointArray& V, const TriangleArray& F, const sc::PipelineOptions& o) {
+  std::string bytes(reinterpret_cast<const char*>(V.data()), V.size() * sizeof(double));
+  bytes.append(reinterpret_cast<const char*>(F.data()), F.size() * sizeof(std::int32_t));
+  return {sc::content_hash(bytes), sc::describe_shape_options(o)};
+}
+
+/// prepare_shape of one mesh, validated and oriented as match() does; through the cache
+/// directory when given (a missing, stale or corrupt entry is recomputed and rewritten).
+PyPreparedShape prepare_shape(const PointArray& V, const TriangleArray& F, const nb::dict& kwargs,
+                              const std::string& where, const std::string& cache_dir) {
+  const sc::PipelineOptions o = options_from(kwargs);
+  PyPreparedShape out;
+  out.key = memory_key(V, F, o);
+  sc::Mesh mesh = to_mesh(V, F);
+  nb::gil_scoped_release no_gil;
+  std::string entry, rejected;
+  if (!cache_dir.empty()) {
+    entry = (std::filesystem::path(cache_dir) / sc::shape_cache_file_name(out.key)).string();
+    std::error_code ec;
+    if (std::filesystem::exists(entry, ec)) {
+      try {
+        sc::CachedShape c = sc::load_prepared_shape(entry, out.key);
+        out.shape = std::make_shared<sc::PreparedShape>(std::move(c.shape));
+        out.notes = std::move(c.notes);
+        out.from_cache = true;
+        return out;
+      } catch (const sc::IoError& e) {
+        rejected = std::string("cache entry rejected, recomputed: ") + e.what();  // never trusted
+      }
+    }
+  }
+  prepare(mesh, where, out.notes);
+  out.shape = std::make_shared<sc::PreparedShape>(sc::prepare_shape(mesh, o, where));
+  if (!entry.empty()) {
+    try {
+      std::error_code ec;
+      std::filesystem::create_directories(cache_dir, ec);
+      sc::save_prepared_shape(entry, *out.shape, out.key, out.notes);
+    } catch (const sc::IoError& e) {
+      out.notes.push_back(std::string("cannot write the cache entry: ") + e.what());
+    }
+  }
+  if (!rejected.empty()) out.notes.push_back(rejected);
+  return out;
+}
+
+/// match_prepared on two prepared shapes, both prepared with the per-shape options of \p kwargs.
+nb::dict match_prepared(PyPreparedShape& src, PyPreparedShape& dst, const nb::dict& kwargs, nb::object progress) {
+  sc::PipelineOptions o = options_from(kwargs);
+  const std::string want = sc::describe_shape_options(o);
+  for (const PyPreparedShape* s : {&src, &dst})
+    if (s->key.options != want)
+      throw nb::value_error(("match_prepared: the " + std::string(s == &src ? "source" : "target") +
+                             " shape was prepared with other options (" + s->key.options + ") than the pair's (" +
+                             want + ")")
+                                .c_str());
+  o.progress = python_progress(std::move(progress));
+  sc::MatchResult r;
+  try {
+    nb::gil_scoped_release no_gil;
+    if (o.refinement.iterations > 0) {
+      std::lock_guard<std::mutex> lock(*dst.solver_mutex);
+      if (!dst.shape->solver) dst.shape->solver = std::make_shared<const sc::GeodesicSolver>(dst.shape->mesh, o.geodesics);
+    }
+    r = sc::match_prepared(*src.shape, *dst.shape, o);
+  } catch (const PythonErrorPending&) {
+    throw nb::python_error();
+  }
+  o.progress = nullptr;
+  std::vector<std::string> notes = src.notes;
+  if (&dst != &src) notes.insert(notes.end(), dst.notes.begin(), dst.notes.end());
+  return result_dict(r, o, std::move(notes));
+}
+
 // ---- reading and evaluating ------------------------------------------------------------------
 
 nb::tuple read_mesh(const std::string& path) {
@@ -422,6 +623,39 @@ NB_MODULE(_core, m) {
         "spectral_corr::match on validated, oriented copies of the meshes; a dict of results");
   m.def("evaluate", &evaluate, "map"_a, "V_dst"_a, "F_dst"_a, "gt_src"_a, "gt_dst"_a, "gt_dst_sym"_a,
         "geodesics"_a, "threads"_a, "Princeton errors of a map (evaluate_map); a dict");
+  m.def("match_many", &match_many, "V"_a, "F"_a, "ids"_a, "pairs"_a, "options"_a, "jobs"_a,
+        "spectral_corr::match_many on validated, oriented copies of the meshes; one dict per pair "
+        "(a result, or error and message)");
+  nb::class_<PyPreparedShape>(m, "PreparedShape", "one shape's own work (prepared_shape.h); picklable")
+      .def_prop_ro("num_vertices", [](const PyPreparedShape& s) { return s.shape->mesh.num_vertices(); })
+      .def_prop_ro("num_samples", [](const PyPreparedShape& s) { return s.shape->sampling.base_vertices.size(); })
+      .def_prop_ro("basis_size", [](const PyPreparedShape& s) { return s.shape->basis.functions.cols(); })
+      .def_prop_ro("options", [](const PyPreparedShape& s) { return s.key.options; })
+      .def_prop_ro("notes", [](const PyPreparedShape& s) { return s.notes; })
+      .def_prop_ro("from_cache", [](const PyPreparedShape& s) { return s.from_cache; })
+      .def_prop_ro("cache_file_name", [](const PyPreparedShape& s) { return sc::shape_cache_file_name(s.key); })
+      .def("to_bytes", &PyPreparedShape::to_bytes, "the shape cache entry's bytes (without the solver)")
+      .def("__getstate__",
+           [](const PyPreparedShape& s) {
+             return nb::make_tuple(s.key.mesh_hash, s.key.options, s.from_cache, s.to_bytes());
+           })
+      .def("__setstate__", [](PyPreparedShape& s, const nb::tuple& state) {
+        if (state.size() != 4) throw nb::value_error("PreparedShape: malformed pickle state");
+        new (&s) PyPreparedShape();
+        s.key.mesh_hash = nb::cast<std::uint64_t>(state[0]);
+        s.key.options = nb::cast<std::string>(state[1]);
+        s.from_cache = nb::cast<bool>(state[2]);
+        nb::bytes b = nb::cast<nb::bytes>(state[3]);
+        std::string bytes(b.c_str(), b.size());
+        nb::gil_scoped_release no_gil;
+        sc::CachedShape c = sc::prepared_shape_from_bytes(bytes, s.key, "pickled prepared shape");
+        s.shape = std::make_shared<sc::PreparedShape>(std::move(c.shape));
+        s.notes = std::move(c.notes);
+      });
+  m.def("prepare_shape", &prepare_shape, "V"_a, "F"_a, "options"_a, "where"_a, "cache_dir"_a,
+        "prepare_shape on a validated, oriented copy of the mesh (through the cache directory if not empty)");
+  m.def("match_prepared", &match_prepared, "src"_a, "dst"_a, "options"_a, "progress"_a.none(),
+        "match_prepared on two prepared shapes; a dict of results as match's");
   m.def("option_names", &option_names, "the keyword options of match (the CLI's long flag names)");
   m.def("default_options", [] { return options_dict(sc::PipelineOptions{}); },
         "the keyword options' defaults: the library's PipelineOptions{}, the CLI's defaults");

@@ -17,6 +17,11 @@ it at the next stage with KeyboardInterrupt.
 Errors: a bad mesh or option value raises ValueError with the library's message (the CLI's),
 a value of the wrong type TypeError, an unreadable file OSError (FileNotFoundError when it
 does not exist), a numerical failure RuntimeError.
+
+Many pairs: ``match_many(shapes, pairs, **options)`` does each shape's own work once and runs
+the pairs on all cores; ``prepare_shape`` and ``match_prepared`` split the same work for other
+schedulers (a :class:`PreparedShape` pickles), and ``spectral_corr.dask.match_network`` runs a
+map network on a Dask cluster (``pip install "dask[distributed]"``; imported only when used).
 """
 
 from __future__ import annotations
@@ -24,13 +29,19 @@ from __future__ import annotations
 import os
 import warnings
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from . import _core
 
 __version__ = _core.version
-__all__ = ["read_mesh", "match", "evaluate", "default_options", "MatchResult", "Evaluation", "MeshWarning"]
+__all__ = ["read_mesh", "match", "match_many", "prepare_shape", "match_prepared", "evaluate", "default_options",
+           "MatchResult", "PairFailure", "PreparedShape", "Evaluation", "MeshWarning"]
+
+#: One shape's own work (solver-free, picklable: its state is a checked shape cache entry);
+#: made by :func:`prepare_shape`, used by :func:`match_prepared`.
+PreparedShape = _core.PreparedShape
 
 _INT32_MAX = np.iinfo(np.int32).max
 
@@ -65,6 +76,7 @@ class MatchResult:
     src_radius: float = 0.0
     dst_radius: float = 0.0
     options: str = ""
+    ok: ClassVar[bool] = True  #: a map (a :class:`PairFailure` has ok False)
 
     def __repr__(self):
         return (
@@ -76,6 +88,31 @@ class MatchResult:
     def base_pairs(self) -> np.ndarray:
         """#B by 2 int32: (source vertex, target vertex) of each matched base pair."""
         return np.stack([self.base_src, self.base_dst], axis=1)
+
+
+@dataclass(frozen=True)
+class PairFailure:
+    """A pair of :func:`match_many` (or ``spectral_corr.dask.match_network``) without a map.
+
+    ``pair``: its (source, target) shape indices. ``error``: the exception :func:`match` raises
+    for the same meshes (ValueError for a bad mesh, naming it "shape i"; TypeError for a
+    non-array; RuntimeError for a numerical failure; OSError for an unreadable file; MemoryError).
+    """
+
+    pair: tuple
+    error: BaseException
+    ok: ClassVar[bool] = False
+
+    @property
+    def message(self) -> str:
+        return str(self.error)
+
+    def __repr__(self):
+        return f"PairFailure(pair={self.pair!r}, {type(self.error).__name__}: {self.error})"
+
+
+_ERRORS = {"invalid input": ValueError, "io": OSError, "numerical failure": RuntimeError,
+           "out of memory": MemoryError}
 
 
 @dataclass(frozen=True)
@@ -157,6 +194,111 @@ def match(*meshes, progress=None, **options) -> MatchResult:
     F_src, F_dst = _faces(F_src, "source mesh", len(V_src)), _faces(F_dst, "target mesh", len(V_dst))
     result = _core.match(V_src, F_src, V_dst, F_dst, options, progress)
     return MatchResult(**result)
+
+
+def match_many(shapes, pairs, *, jobs=0, **options) -> list:
+    """Match many pairs over one list of shapes, each shape's own work done once.
+
+    ``shapes``: a sequence of meshes, each a (V, F) pair or an object with ``.vertices`` and
+    ``.faces`` (converted and validated as :func:`match` does; errors name "shape i").
+    ``pairs``: (source, target) indices into ``shapes``, a #P by 2 integer array or a list of
+    pairs; a shape may be in any number of pairs, also as both. ``jobs``: pairs matched at the
+    same time (0 = one per thread of ``threads``); no map depends on it. ``options``: those of
+    :func:`match`, for every pair.
+
+    Returns one entry per pair, in order: a :class:`MatchResult` equal to ``match(shapes[s],
+    shapes[d], **options)`` (its timings hold the pair's own stages: geodesic_setup and sampling
+    are per shape, 0 here), or a :class:`PairFailure` when the pair cannot be matched: a bad
+    shape fails exactly the pairs that use it, with the error ``match`` would raise, and the
+    other pairs go on. The GIL is released; Ctrl-C stops the running pairs at their next stage
+    and raises KeyboardInterrupt. Raises ValueError/TypeError (before any work) for malformed
+    pairs, an index outside the shapes, or a bad option.
+    """
+    shapes = list(shapes)
+    P = _pairs(pairs, len(shapes), "match_many")
+    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or jobs < 0:
+        raise TypeError(f"match_many: jobs must be an int >= 0, got {jobs!r}")
+    converted, failed = {}, {}
+    for i in sorted(set(P.ravel().tolist())):
+        try:
+            converted[i] = _mesh_arrays(shapes[i], f"shape {i}")
+        except (TypeError, ValueError) as e:
+            failed[i] = e
+    good = sorted(converted)
+    index = {i: k for k, i in enumerate(good)}
+    run = [p for p, (s, d) in enumerate(P.tolist()) if s not in failed and d not in failed]
+    sub = np.array([[index[P[p, 0]], index[P[p, 1]]] for p in run], dtype=np.int32).reshape(-1, 2)
+    out = _core.match_many([converted[i][0] for i in good], [converted[i][1] for i in good], good, sub, options,
+                           int(jobs))
+    results = [None] * len(P)
+    for p, r in zip(run, out):
+        results[p] = _pair_result(r, (int(P[p, 0]), int(P[p, 1])))
+    for p, (s, d) in enumerate(P.tolist()):
+        if results[p] is None:
+            results[p] = PairFailure((s, d), failed[s] if s in failed else failed[d])
+    return results
+
+
+def prepare_shape(mesh, *, where="mesh", cache_dir=None, **options) -> PreparedShape:
+    """One shape's own work (validate, orient, factor, sample, MDS, normals, eigenbasis), done once.
+
+    ``mesh``: a (V, F) pair or an object with ``.vertices`` and ``.faces``. ``options``: the
+    per-shape ones matter (samples, radius, seed, geodesics, zoomout), every one is checked.
+    ``cache_dir``: a directory (e.g. on a shared filesystem) holding the shape cache entries of
+    ``spectral_corr batch --cache``'s format, keyed by a hash of the arrays and the per-shape
+    options: an entry is loaded when it is there and passes its checks, else computed and written
+    atomically (a rejected entry is recomputed, never trusted; the reason is in ``notes``).
+    The result pickles (as the checked cache entry's bytes) and serves any number of pairs through
+    :func:`match_prepared`. Raises as :func:`match` for a bad mesh or option.
+    """
+    V, F = _mesh_arrays(mesh, where)
+    if not isinstance(where, str):
+        raise TypeError(f"prepare_shape: where must be a str, got {type(where).__name__}")
+    cache_dir = "" if cache_dir is None else os.fspath(cache_dir)
+    return _core.prepare_shape(V, F, options, where, cache_dir)
+
+
+def match_prepared(src: PreparedShape, dst: PreparedShape, *, progress=None, **options) -> MatchResult:
+    """The pair's part of :func:`match` on two prepared shapes: the same map as ``match`` on their
+    meshes with the same options (which must have the per-shape values the shapes were prepared
+    with: else ValueError). Timings hold the pair's stages only. The GIL is released; Ctrl-C
+    raises KeyboardInterrupt at the next stage."""
+    for s, which in ((src, "src"), (dst, "dst")):
+        if not isinstance(s, PreparedShape):
+            raise TypeError(f"match_prepared: {which} must be a PreparedShape, got {type(s).__name__}")
+    if progress is not None and not callable(progress):
+        raise TypeError(f"match_prepared: progress must be callable or None, got {type(progress).__name__}")
+    return MatchResult(**_core.match_prepared(src, dst, options, progress))
+
+
+def _pair_result(r, pair):
+    """A MatchResult or PairFailure from the binding's dict of one pair."""
+    if "error" in r:
+        return PairFailure(pair, _ERRORS.get(r["error"], RuntimeError)(r["message"]))
+    return MatchResult(**r)
+
+
+def _pairs(pairs, num_shapes, where):
+    """#P by 2 int32 array of shape indices in [0, num_shapes)."""
+    P = _array(pairs, where, "pairs")
+    if P.size == 0:
+        return np.zeros((0, 2), dtype=np.int32)
+    if P.ndim != 2 or P.shape[1] != 2:
+        raise ValueError(f"{where}: pairs must be #P by 2 (source, target) shape indices, got shape {P.shape}")
+    if P.dtype.kind not in "iu":
+        raise TypeError(f"{where}: pairs must be integer shape indices, got dtype {P.dtype}")
+    bad = np.argwhere((P < 0) | (P >= num_shapes))
+    if len(bad):
+        p = bad[0][0]
+        raise ValueError(f"{where}: pair {p} ({P[p, 0]}, {P[p, 1]}) names a shape outside [0, {num_shapes})")
+    return np.ascontiguousarray(P, dtype=np.int32)
+
+
+def _mesh_arrays(mesh, where):
+    """(V, F) of a mesh-like object as the binding's arrays, validated as match() validates."""
+    V, F = _as_mesh(mesh, where)
+    V = _vertices(V, where)
+    return V, _faces(F, where, len(V))
 
 
 def evaluate(map, dst, F_dst=None, *, ground_truth=None, ground_truth_sym=None, sym=None, geodesics="heat",

@@ -87,3 +87,23 @@ def cli():
 def eval_cli():
     """Path of the built spectral_eval CLI."""
     return _binary("SPECTRAL_EVAL_CLI", "spectral_eval")
+
+
+def network_shapes(count=6, subdivisions=2):
+    """``count`` bumpy spheres (162 vertices at 2 subdivisions), each with its own bump heights,
+    rotation and shift: a small map network whose pairs each have one right answer."""
+    V, F = icosphere(subdivisions)
+    shapes = []
+    for k in range(count):
+        W = V * (1 + (0.25 + 0.03 * k) * np.exp(-8 * np.sum((V - [0.6, 0.8, 0.0]) ** 2, axis=1)))[:, None]
+        W = W * (1 + (0.15 - 0.01 * k) * np.exp(-8 * np.sum((V - [0.0, -0.6, 0.8]) ** 2, axis=1)))[:, None]
+        W = W * (1 + 0.2 * np.exp(-8 * np.sum((V - [-0.7, 0.1, -0.7]) ** 2, axis=1)))[:, None]
+        c, s = np.cos(0.5 * k), np.sin(0.5 * k)
+        R = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+        shapes.append((W @ R.T + [0.3 * k, 0.0, -0.1 * k], F.copy()))
+    return shapes
+
+
+#: match options of the network tests: small base sets and basis (a pair of 162-vertex shapes in
+#: a fraction of a second), the refinement and the spectral refinement on
+NETWORK_OPTIONS = {"samples": 40, "zoomout": 40, "threads": 1}
