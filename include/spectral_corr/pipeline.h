@@ -377,7 +377,8 @@ BasicPreparedShape<Solver> prepare_shape_with(Mesh mesh, std::shared_ptr<const S
 /// \brief The per-pair part of the pipeline on two prepared shapes (prepare_shape_with): align,
 /// solve each hypothesis, improve, compose with the source's symmetries, choose, refine the
 /// anchors (with the target's solver), dense map. The shapes are only read, so one prepared shape
-/// may serve several pairs at once. timings.geodesic_setup and timings.sampling stay 0 (per-shape).
+/// may serve several pairs at once. timings.geodesic_setup and timings.sampling stay 0 and
+/// timings.spectral_refinement leaves out the two eigenbases (per-shape work; match() adds them).
 /// \throw InvalidInputError (fewer than 4 base vertices; a target without solver when
 ///        refinement is on), SolverError
 template <class Solver>
