@@ -529,7 +529,8 @@ nb::dict match_prepared(PyPreparedShape& src, PyPreparedShape& dst, const nb::di
     nb::gil_scoped_release no_gil;
     if (o.refinement.iterations > 0) {
       std::lock_guard<std::mutex> lock(*dst.solver_mutex);
-      if (!dst.shape->solver) dst.shape->solver = std::make_shared<const sc::GeodesicSolver>(dst.shape->mesh, o.geodesics);
+      if (!dst.shape->solver)
+        dst.shape->solver = std::make_shared<const sc::GeodesicSolver>(dst.shape->mesh, o.geodesics);
     }
     r = sc::match_prepared(*src.shape, *dst.shape, o);
   } catch (const PythonErrorPending&) {

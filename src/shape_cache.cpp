@@ -167,8 +167,8 @@ void check_consistent(const PreparedShape& s, const std::string& path) {
             s.sampling.distances.rows() == n && s.sampling.distances.cols() == nv && s.normals.rows() == nv &&
             s.normals.cols() == 3 && (s.embedding.distances.size() == 0 || s.embedding.distances.rows() == n);
   const LaplaceBasis& b = s.basis;
-  ok = ok && b.functions.rows() == static_cast<Eigen::Index>(b.vertices.size()) && b.mass.size() == b.functions.rows() &&
-       b.values.size() == b.functions.cols();
+  ok = ok && b.functions.rows() == static_cast<Eigen::Index>(b.vertices.size()) &&
+       b.mass.size() == b.functions.rows() && b.values.size() == b.functions.cols();
   for (int v : s.sampling.base_vertices) ok = ok && v >= 0 && v < nv;
   for (int v : b.vertices) ok = ok && v >= 0 && v < nv;
   if (s.mesh.F.size() > 0) ok = ok && s.mesh.F.minCoeff() >= 0 && s.mesh.F.maxCoeff() < nv;
