@@ -2,6 +2,7 @@
 #include <spectral_corr/map_io.h>
 #include <spectral_corr/shape_cache.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -116,7 +117,17 @@ std::string payload_of(const PreparedShape& s, const std::vector<std::string>& n
   w.put_matrix(s.embedding.mds.points);
   w.put_matrix(s.embedding.mds.eigenvalues);
   w.put_matrix(s.normals);
+  w.put_matrix(s.basis.functions);
+  w.put_matrix(s.basis.values);
+  w.put_matrix(s.basis.mass);
+  auto as_vector = [](const std::vector<int>& v) {
+    return Eigen::VectorXi(Eigen::Map<const Eigen::VectorXi>(v.data(), static_cast<Eigen::Index>(v.size())));
+  };
+  w.put_matrix(as_vector(s.basis.vertices));
+  w.put_matrix(as_vector(s.basis.neighbour_start));
+  w.put_matrix(as_vector(s.basis.neighbours));
   w.put<double>(s.sampling_seconds);
+  w.put<double>(s.basis_seconds);
   w.put<std::uint64_t>(notes.size());
   for (const auto& n : notes) w.put_string(n);
   return std::move(w.bytes);
@@ -140,7 +151,19 @@ CachedShape shape_from_payload(Reader& r) {
   r.get_matrix(s.embedding.mds.points);
   r.get_matrix(s.embedding.mds.eigenvalues);
   r.get_matrix(s.normals);
+  r.get_matrix(s.basis.functions);
+  r.get_matrix(s.basis.values);
+  r.get_matrix(s.basis.mass);
+  auto get_vector = [&r](std::vector<int>& out) {
+    Eigen::VectorXi v;
+    r.get_matrix(v);
+    out.assign(v.data(), v.data() + v.size());
+  };
+  get_vector(s.basis.vertices);
+  get_vector(s.basis.neighbour_start);
+  get_vector(s.basis.neighbours);
   s.sampling_seconds = r.get<double>();
+  s.basis_seconds = r.get<double>();
   const auto num_notes = r.get<std::uint64_t>();
   for (std::uint64_t i = 0; i < num_notes; ++i) c.notes.push_back(r.get_string());
   if (r.pos != r.bytes.size()) throw IoError(r.path + ": shape cache entry has trailing bytes");
@@ -153,7 +176,18 @@ void check_consistent(const PreparedShape& s, const std::string& path) {
   bool ok = s.mesh.V.cols() == 3 && s.mesh.F.cols() == 3 && s.components.mask.size() == nv &&
             s.sampling.distances.rows() == n && s.sampling.distances.cols() == nv && s.normals.rows() == nv &&
             s.normals.cols() == 3 && (s.embedding.distances.size() == 0 || s.embedding.distances.rows() == n);
+  const LaplaceBasis& b = s.basis;
+  ok = ok && b.functions.rows() == static_cast<Eigen::Index>(b.vertices.size()) &&
+       b.mass.size() == b.functions.rows() && b.values.size() == b.functions.cols();
   for (int v : s.sampling.base_vertices) ok = ok && v >= 0 && v < nv;
+  for (int v : b.vertices) ok = ok && v >= 0 && v < nv;
+  // the edge graph: #n + 1 ascending offsets from 0 to #neighbours, rows in range (or no basis)
+  const auto nb = static_cast<int>(b.vertices.size());
+  ok = ok && (nb == 0 ? b.neighbour_start.size() <= 1 : b.neighbour_start.size() == b.vertices.size() + 1);
+  ok = ok && (b.neighbour_start.empty() ||
+              (b.neighbour_start.front() == 0 && b.neighbour_start.back() == static_cast<int>(b.neighbours.size()) &&
+               std::is_sorted(b.neighbour_start.begin(), b.neighbour_start.end())));
+  for (int w : b.neighbours) ok = ok && w >= 0 && w < nb;
   if (s.mesh.F.size() > 0) ok = ok && s.mesh.F.minCoeff() >= 0 && s.mesh.F.maxCoeff() < nv;
   if (!ok) throw IoError(path + ": shape cache entry is inconsistent (sizes or indices disagree)");
 }
@@ -174,15 +208,15 @@ std::string describe_shape_options(const PipelineOptions& o) {
   char radius[64];
   std::snprintf(radius, sizeof radius, "%.17g", o.radius_factor);
   return "geodesics=" + to_string(o.geodesics) + " samples=" + std::to_string(o.num_samples) + " radius=" + radius +
-         " seed=" + std::to_string(o.seed);
+         " seed=" + std::to_string(o.seed) + " basis=" + std::to_string(o.zoomout.final_size);
 }
 
 std::string shape_cache_file_name(const ShapeCacheKey& key) {
   return hex64(key.mesh_hash) + "-" + hex64(content_hash(key.options)) + ".scshape";
 }
 
-void save_prepared_shape(const std::string& path, const PreparedShape& shape, const ShapeCacheKey& key,
-                         const std::vector<std::string>& notes) {
+std::string prepared_shape_to_bytes(const PreparedShape& shape, const ShapeCacheKey& key,
+                                    const std::vector<std::string>& notes) {
   const std::string payload = payload_of(shape, notes);
   Writer w;
   w.bytes.append(kMagic, sizeof kMagic);
@@ -194,11 +228,10 @@ void save_prepared_shape(const std::string& path, const PreparedShape& shape, co
   w.put<std::uint64_t>(payload.size());
   w.put<std::uint64_t>(content_hash(payload));
   w.bytes += payload;
-  write_file_atomically(path, w.bytes);
+  return std::move(w.bytes);
 }
 
-CachedShape load_prepared_shape(const std::string& path, const ShapeCacheKey& key) {
-  const std::string bytes = read_whole_file(path);
+CachedShape prepared_shape_from_bytes(const std::string& bytes, const ShapeCacheKey& key, const std::string& path) {
   Reader r{bytes, 0, path};
   r.need(sizeof kMagic);
   if (std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) throw IoError(path + ": not a shape cache entry");
@@ -224,6 +257,15 @@ CachedShape load_prepared_shape(const std::string& path, const ShapeCacheKey& ke
   CachedShape c = shape_from_payload(r);
   check_consistent(c.shape, path);
   return c;
+}
+
+void save_prepared_shape(const std::string& path, const PreparedShape& shape, const ShapeCacheKey& key,
+                         const std::vector<std::string>& notes) {
+  write_file_atomically(path, prepared_shape_to_bytes(shape, key, notes));
+}
+
+CachedShape load_prepared_shape(const std::string& path, const ShapeCacheKey& key) {
+  return prepared_shape_from_bytes(read_whole_file(path), key, path);
 }
 
 }  // namespace spectral_corr

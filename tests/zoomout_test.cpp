@@ -66,6 +66,13 @@ TEST_CASE("zoomout: a perturbed map of an articulated shape in two poses gets cl
   INFO("global search in every iteration: " << global);
   CHECK(global < 0.6 * before);
   CHECK(after < 1.5 * global);
+  // bases without their edge graph search globally too
+  LaplaceBasis bs_plain = bs, bt_plain = bt;
+  bs_plain.neighbour_start.clear();
+  bt_plain.neighbours.clear();
+  bt_plain.neighbour_start.clear();
+  options.global_search_size = 25;
+  CHECK(mean_error(dst, zoomout(bs_plain, bt_plain, seed, options, 2).map) == Approx(global));
 }
 
 TEST_CASE("zoomout: a rotated copy keeps the identity, and the functional map is near-diagonal") {
@@ -124,7 +131,7 @@ TEST_CASE("zoomout: the local search walks to the nearest target vertex and prop
   std::mt19937 rng(5);
   for (Eigen::Index v = 0; v < n; ++v) image(v) = std::uniform_int_distribution<int>(0, int(n) - 1)(rng);
   image.head(n / 2).setConstant(-1);  // rows without an image start from a neighbour's
-  const Eigen::VectorXi found = detail::local_nearest(sphere.V, sphere.V, basis, basis, image, {}, 2);
+  const Eigen::VectorXi found = detail::local_nearest(sphere.V.transpose(), sphere.V.transpose(), basis, basis, image, {}, 2);
   int identity = 0, missing = 0;
   for (Eigen::Index v = 0; v < n; ++v) {
     identity += found(v) == v;
@@ -139,10 +146,10 @@ TEST_CASE("zoomout: the local search walks to the nearest target vertex and prop
   }
   CHECK(identity + missing == n);
   CHECK(missing < n / 2);  // some rows without an image took a neighbour's
-  CHECK(detail::local_nearest(sphere.V, sphere.V, basis, basis, image, {}, 1) == found);
+  CHECK(detail::local_nearest(sphere.V.transpose(), sphere.V.transpose(), basis, basis, image, {}, 1) == found);
   // moving some rows only leaves the others as they were
   const std::vector<int> some = {1, 5, int(n) - 1};
-  const Eigen::VectorXi part = detail::local_nearest(sphere.V, sphere.V, basis, basis, image, some, 2);
+  const Eigen::VectorXi part = detail::local_nearest(sphere.V.transpose(), sphere.V.transpose(), basis, basis, image, some, 2);
   for (Eigen::Index v = 0; v < n; ++v)
     CHECK(part(v) == (std::find(some.begin(), some.end(), int(v)) != some.end() ? found(v) : image(v)));
 }

@@ -42,7 +42,8 @@ struct ZoomOutOptions {
   /// sharpens, and each image moves locally instead: from the best of its own and its source
   /// neighbours' current images, downhill on the target's edge graph (about 5x cheaper than the
   /// kd-tree in 30-120 dimensions at 5k vertices, and as accurate on TOSCA and FAUST). 0 = search
-  /// globally in every iteration (the last one exactly).
+  /// globally in every iteration (the last one exactly), as do bases without an edge graph
+  /// (LaplaceBasis::neighbour_start empty).
   int global_search_size = 30;
   /// Nearest neighbours of the global intermediate iterations may be (1 + this) times farther
   /// than the nearest; a global last iteration is exact.
@@ -84,7 +85,10 @@ namespace detail {
 /// \brief The point map induced by a functional map, found locally: each source row starts from
 /// the best (nearest in the embedding) of its own and its neighbours' images in \p image, then
 /// walks on the target's edge graph to a neighbour nearer to its query while there is one.
-/// \param targets  #nt by k target embedding (Φt C^T); \p queries #ns by k (Φs)
+/// \param targets  k by #nt target embedding, one column per target row ((Φt C^T)^T); \p queries
+///                 k by #ns (Φs^T): columns, so that each point's coordinates are contiguous (the
+///                 rows of a column-major #V by k matrix are strided, and at 52k vertices reading
+///                 them made this search take minutes)
 /// \param image    #ns current target row of each source row (-1: none; such a row starts from a
 ///                 neighbour's image, and keeps -1 when no neighbour has one)
 /// \param rows     the source rows to move (ascending; empty = all); the others keep their image
@@ -99,7 +103,7 @@ Eigen::VectorXi local_nearest(const Eigen::MatrixBase<Targets>& targets, const E
   parallel_for(num_rows, threads, [&](Eigen::Index begin, Eigen::Index end) {
     for (Eigen::Index i = begin; i < end; ++i) {
       const Eigen::Index r = rows.empty() ? i : rows[i];
-      auto distance = [&](int w) { return (targets.row(w) - queries.row(r)).squaredNorm(); };
+      auto distance = [&](int w) { return (targets.col(w) - queries.col(r)).squaredNorm(); };
       int at = image(r);
       double best = at >= 0 ? distance(at) : std::numeric_limits<double>::infinity();
       for (int i = src.neighbour_start[r]; i < src.neighbour_start[r + 1]; ++i) {
@@ -168,6 +172,9 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
   KnnIndexOptions tree;
   tree.max_tree_dimension = final_size;  // spectral coordinates lie near a surface: a kd-tree pays
   bool local_started = false;
+  // the local search walks on both bases' edge graphs; a basis made without one searches globally
+  auto has_graph = [](const LaplaceBasis& b) { return b.neighbour_start.size() == b.vertices.size() + 1; };
+  const bool local_search = options.global_search_size > 0 && has_graph(src) && has_graph(dst);
   for (int k = std::min(options.initial_size, final_size);; k = std::min(k + step, final_size)) {
     // C minimizes sum over the fit rows of mass * |Φs[v] C - Φt[T(v)]|^2 (on all rows with
     // M-orthonormal Φs that is C = Φs^T Ms Φt[T]; on a subset, the normal equations)
@@ -186,7 +193,7 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
     ++out.iterations;
     out.functional_map = C;
     const Eigen::MatrixXd targets = dst.functions.leftCols(k) * C.transpose();
-    if (options.global_search_size > 0 && k > options.global_search_size) {
+    if (local_search && k > options.global_search_size) {
       if (!local_started) {
         // rows the global iterations left without an image (no seed, not fitted) start from
         // their global nearest neighbour, and every row moves from here on
@@ -200,10 +207,11 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
         }
         local_started = true;
       }
-      // as in the global iterations, only the fit rows move until the last one (at 52k vertices
-      // moving every row in every iteration cost 25x more than the fit)
+      // as in the global iterations, only the fit rows move until the last one (moving every row
+      // in every iteration would be #V / fit_vertices times the work: 26x at 52k vertices)
       const bool last = k >= final_size;
-      image = detail::local_nearest(targets, src.functions.leftCols(k), src, dst, image,
+      const Eigen::MatrixXd target_points = targets.transpose(), query_points = src.functions.leftCols(k).transpose();
+      image = detail::local_nearest(target_points, query_points, src, dst, image,
                                     last ? std::vector<int>() : fit_rows, threads);
       if (last) break;
       continue;
