@@ -1,0 +1,139 @@
+// The descriptor functional map (descriptor_fmap.h) and its WKS descriptors
+// (wave_kernel_signature.h) on procedural shapes with a known answer: a mesh against itself and
+// a rotated copy (C ≈ I), and a bilaterally symmetric shape against itself, where the
+// orientation term alone tells the identity from the mirror.
+#include <spectral_corr/descriptor_fmap.h>
+#include <spectral_corr/mesh_checks.h>
+#include <spectral_corr/procedural_meshes.h>
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+using namespace spectral_corr;
+
+namespace {
+LaplaceBasis basis_of(const Mesh& m, int size) {
+  LaplaceBasisOptions options;
+  options.size = size;
+  return laplace_basis(cotan_laplacian(m, Eigen::VectorXi::Ones(m.num_vertices())), options);
+}
+
+/// A creature with a head, a tail and two pairs of legs mirrored across the plane x = 0 (and the
+/// icosphere's vertices are mirrored too): its only self-isometries are the identity and the mirror.
+Mesh symmetric_creature(int subdivisions) {
+  using V3 = Eigen::Vector3d;
+  return procedural::lobed_sphere(subdivisions, {{V3(0, 1, 0.3).normalized(), 0.9, 0.5},
+                                                 {V3(0, -1, 0.1).normalized(), 1.7, 0.3},
+                                                 {V3(0.6, 0.5, -1).normalized(), 1.3, 0.3},
+                                                 {V3(-0.6, 0.5, -1).normalized(), 1.3, 0.3},
+                                                 {V3(0.6, -0.6, -1).normalized(), 0.9, 0.35},
+                                                 {V3(-0.6, -0.6, -1).normalized(), 0.9, 0.35}});
+}
+
+/// The vertex at the mirror image (x -> -x) of each vertex.
+VertexMap mirror_vertices(const Mesh& m) {
+  VertexMap out(m.num_vertices());
+  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
+    Eigen::RowVector3d p = m.V.row(v);
+    p.x() = -p.x();
+    Eigen::Index best;
+    (m.V.rowwise() - p).rowwise().squaredNorm().minCoeff(&best);
+    out(v) = static_cast<int>(best);
+  }
+  return out;
+}
+
+/// Mean Euclidean distance between each vertex's image and \p truth's, in units of sqrt(area).
+double mean_error(const Mesh& dst, const VertexMap& map, const VertexMap& truth) {
+  double sum = 0;
+  for (Eigen::Index v = 0; v < map.size(); ++v) sum += (dst.V.row(map(v)) - dst.V.row(truth(v))).norm();
+  return sum / map.size() / std::sqrt(surface_area(dst));
+}
+
+VertexMap identity(Eigen::Index n) { return VertexMap::LinSpaced(n, 0, static_cast<int>(n - 1)); }
+}  // namespace
+
+TEST_CASE("wave_kernel_signature: positive, unit M-norm, and the same on a rotated copy") {
+  const Mesh m = procedural::lobed_blob(3);
+  const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix(),
+                                           Eigen::Vector3d(0.5, -1, 2));
+  const LaplaceBasis bm = basis_of(m, 40), br = basis_of(r, 40);
+  WaveKernelOptions options;
+  options.energies = 20;
+  options.subsample = 2;
+  const Eigen::MatrixXd dm = wave_kernel_signature(bm, options), dr = wave_kernel_signature(br, options);
+  REQUIRE(dm.cols() == 10);
+  CHECK(dm.minCoeff() > 0);
+  for (Eigen::Index t = 0; t < dm.cols(); ++t) CHECK(bm.mass.dot(dm.col(t).array().square().matrix()) == Approx(1.0));
+  CHECK((dm - dr).norm() < 1e-6 * dm.norm());
+}
+
+TEST_CASE("orientation_operators: antisymmetric in the mass inner product, sign flips with the winding") {
+  const Mesh m = procedural::lobed_blob(3);
+  Mesh flipped = m;
+  flipped.F.col(1).swap(flipped.F.col(2));
+  const LaplaceBasis b = basis_of(m, 20);
+  const Eigen::MatrixXd d = wave_kernel_signature(b);
+  const std::vector<Eigen::MatrixXd> O = orientation_operators(m, b, d.leftCols(3), 20);
+  const std::vector<Eigen::MatrixXd> Of = orientation_operators(flipped, b, d.leftCols(3), 20);
+  REQUIRE(O.size() == 3);
+  for (size_t i = 0; i < O.size(); ++i) {
+    // ∫ g <n x grad f, grad h> = -∫ h <n x grad f, grad g> on a closed surface
+    CHECK((O[i] + O[i].transpose()).norm() < 1e-8 * O[i].norm());
+    CHECK((O[i] + Of[i]).norm() < 1e-12 * O[i].norm());
+    CHECK(O[i].norm() > 0);
+  }
+}
+
+TEST_CASE("descriptor_functional_map: a mesh against itself and against a rotated copy gives C = I") {
+  const Mesh m = procedural::lobed_blob(3);
+  const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(2.0, Eigen::Vector3d(0, 1, 1).normalized()).toRotationMatrix(),
+                                           Eigen::Vector3d(1, 2, 3));
+  const LaplaceBasis bm = basis_of(m, 60), br = basis_of(r, 60);
+  DescriptorMapOptions options;
+  options.size = 20;
+  for (const Mesh* other : {&m, &r}) {
+    const LaplaceBasis& bo = other == &m ? bm : br;
+    const DescriptorMapResult out = descriptor_functional_map(m, bm, *other, bo, options);
+    REQUIRE(out.functional_map.rows() == 20);
+    CHECK(out.solve_residual < 1e-10);
+    const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(20, 20);
+    INFO("|C - I| = " << (out.functional_map - I).norm());
+    CHECK((out.functional_map - I).norm() < 0.05 * std::sqrt(20.0));
+    CHECK(mean_error(*other, out.map, identity(m.num_vertices())) < 0.02);
+  }
+}
+
+TEST_CASE("descriptor_functional_map: the solution minimizes the energy (normal equations)") {
+  const Mesh m = procedural::articulated_blob(3, 0.0, 0.0), n = procedural::articulated_blob(3, 0.6, -0.4);
+  const LaplaceBasis bm = basis_of(m, 40), bn = basis_of(n, 40);
+  DescriptorMapOptions options;
+  options.size = 12;
+  const DescriptorMapResult out = descriptor_functional_map(m, bm, n, bn, options);
+  CHECK(out.solve_residual < 1e-10);
+  CHECK(out.energy > 0);
+  CHECK(mean_error(n, out.map, identity(m.num_vertices())) < 0.1);
+}
+
+TEST_CASE("descriptor_functional_map: the orientation term tells a symmetric shape's identity from its mirror") {
+  const Mesh m = symmetric_creature(3);
+  const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(1.0, Eigen::Vector3d(1, 0, 1).normalized()).toRotationMatrix(),
+                                           Eigen::Vector3d(0, 0, 1));
+  const LaplaceBasis bm = basis_of(m, 60), br = basis_of(r, 60);
+  const VertexMap id = identity(m.num_vertices()), mirror = mirror_vertices(m);
+  REQUIRE(mean_error(m, mirror, id) > 0.2);  // the mirror is far from the identity
+  DescriptorMapOptions options;
+  options.size = 20;
+  const DescriptorMapResult preserving = descriptor_functional_map(m, bm, r, br, options);
+  options.reverse_orientation = true;
+  const DescriptorMapResult reversing = descriptor_functional_map(m, bm, r, br, options);
+  const double p_id = mean_error(r, preserving.map, id), p_mirror = mean_error(r, preserving.map, mirror);
+  const double r_id = mean_error(r, reversing.map, id), r_mirror = mean_error(r, reversing.map, mirror);
+  INFO("preserving: to identity " << p_id << ", to mirror " << p_mirror << "; reversing: " << r_id << ", "
+                                  << r_mirror);
+  CHECK(p_id < 0.05);
+  CHECK(p_mirror > 0.15);
+  CHECK(r_mirror < 0.05);
+  CHECK(r_id > 0.15);
+}
