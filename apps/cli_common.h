@@ -78,6 +78,15 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
       ->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--zoomout-step", o.zoomout.step, "spectral refinement: basis growth per iteration")
       ->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option("--flip-free", o.flip_free.enabled,
+                 "after the spectral refinement, a descriptor functional-map candidate (WKS, orientation term) "
+                 "and the choice between it and the refined map (0 = off; needs --zoomout)")
+      ->capture_default_str();
+  app.add_option("--flip-free-size", o.flip_free.descriptors.size, "basis size of the descriptor functional map")
+      ->check(CLI::Range(2, 200))->capture_default_str();
+  app.add_option("--flip-free-margin", o.flip_free.margin,
+                 "relative residual gain the descriptor candidate needs to replace the refined map")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   app.add_option("--dense-anchors", o.dense.num_anchors, "nearest anchors in each vertex's geodesic signature")
       ->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--orient-neighbours", o.solve.orientation.neighbours, "anchors forming triangles in the orientation vote")

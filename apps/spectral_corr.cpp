@@ -76,7 +76,8 @@ std::string verbose_report(const sc::MatchResult& r) {
   const auto& t = r.timings;
   s << "time (s): geodesic setup " << fixed(t.geodesic_setup) << ", sampling " << fixed(t.sampling) << ", MDS+align "
     << fixed(t.embedding) << ", assignment " << fixed(t.assignment) << ", refinement " << fixed(t.refinement)
-    << ", dense " << fixed(t.dense) << ", spectral refinement " << fixed(t.spectral_refinement) << ", total "
+    << ", dense " << fixed(t.dense) << ", spectral refinement " << fixed(t.spectral_refinement)
+    << ", flip-free choice " << fixed(t.flip_free) << ", total "
     << fixed(t.total);
   return s.str();
 }

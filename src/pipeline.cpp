@@ -49,6 +49,8 @@ std::string describe_options(const PipelineOptions& o) {
          " dense_anchors=" + std::to_string(o.dense.num_anchors) + " dense_slack=" + num(o.dense.slack_factor) +
          " zoomout=" + std::to_string(o.zoomout.initial_size) + ":" + std::to_string(o.zoomout.step) + ":" +
          std::to_string(o.zoomout.final_size) +
+         " flip_free=" + flag(o.flip_free.enabled) + ":" + std::to_string(o.flip_free.descriptors.size) + ":" +
+         std::to_string(o.flip_free.descriptors.descriptors.basis_size) + ":" + num(o.flip_free.margin) +
          " orient=" + std::to_string(o.solve.orientation.neighbours) + "/" + std::to_string(o.solve.orientation.skip) +
          " seed=" + std::to_string(o.seed);
 }

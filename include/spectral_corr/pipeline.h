@@ -20,6 +20,7 @@
 #include <spectral_corr/embedding.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/geodesics.h>
+#include <spectral_corr/map_choice.h>
 #include <spectral_corr/mesh_checks.h>
 #include <spectral_corr/prepared_shape.h>
 #include <spectral_corr/reassignment.h>
@@ -65,6 +66,9 @@ struct PipelineOptions {
   RefinementOptions refinement;
   DenseMapOptions dense;
   ZoomOutOptions zoomout;  ///< spectral refinement of the dense map (final_size 0 = off)
+  /// after the spectral refinement: a descriptor functional-map candidate and the choice between
+  /// it and the refined map (map_choice.h; needs zoomout on)
+  FlipFreeOptions flip_free;
   int threads = 0;  ///< worker threads for every stage (0 = hardware concurrency); results do not depend on it
   ProgressFn progress;  ///< called with a short line at the start of each stage; may be empty
 };
@@ -82,6 +86,7 @@ inline PipelineOptions paper_options(PipelineOptions base = {}) {
   base.selection.prefer_orientation_preserving = false;
   base.refinement.iterations = 0;
   base.zoomout.final_size = 0;
+  base.flip_free.enabled = false;
   return base;
 }
 
@@ -92,7 +97,7 @@ std::string describe_options(const PipelineOptions& options);
 /// Per-stage wall time in seconds.
 struct StageTimings {
   double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, refinement = 0, dense = 0,
-         spectral_refinement = 0, total = 0;
+         spectral_refinement = 0, flip_free = 0, total = 0;
 };
 
 /// What was tried for one hypothesis, and the final solution it led to.
@@ -117,6 +122,8 @@ struct MatchResult {
   double src_radius = 0, dst_radius = 0;  ///< sampling radii (mesh units)
   std::vector<HypothesisReport> hypotheses;
   int chosen_hypothesis = 0;       ///< index into hypotheses
+  /// the flip-free step (map_choice.h) replaced the refined map by the descriptor functional map's
+  bool descriptor_map_chosen = false;
   StageTimings timings;
   std::vector<std::string> warnings;
 };
@@ -185,13 +192,13 @@ void report_samplings(const BasicPreparedShape<Solver>& src, const BasicPrepared
 }
 
 /// \brief The dense map refined by ZoomOut in the Laplace–Beltrami bases of both shapes'
-/// largest components (computed side by side).
+/// largest components (computed side by side, returned in \p src_basis, \p dst_basis).
 inline ZoomOutResult spectral_refinement(const Mesh& src, const Eigen::VectorXi& src_mask, const Mesh& dst,
                                          const Eigen::VectorXi& dst_mask, const VertexMap& map,
-                                         const PipelineOptions& o, int threads) {
+                                         const PipelineOptions& o, int threads, LaplaceBasis& src_basis,
+                                         LaplaceBasis& dst_basis) {
   LaplaceBasisOptions basis_options;
   basis_options.size = o.zoomout.final_size;
-  LaplaceBasis src_basis, dst_basis;
   parallel_invoke(
       threads >= 2, [&] { src_basis = laplace_basis(cotan_laplacian(src, src_mask), basis_options); },
       [&] { dst_basis = laplace_basis(cotan_laplacian(dst, dst_mask), basis_options); });
@@ -316,14 +323,25 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   if (o.zoomout.final_size > 0) {
     t0 = clock::now();
     if (o.progress) o.progress("spectral refinement (ZoomOut)");
-    ZoomOutResult refined =
-        spectral_refinement(src.mesh, src.components.mask, dst.mesh, dst.components.mask, out.map, o, threads);
+    LaplaceBasis src_basis, dst_basis;
+    ZoomOutResult refined = spectral_refinement(src.mesh, src.components.mask, dst.mesh, dst.components.mask, out.map,
+                                                o, threads, src_basis, dst_basis);
     if (refined.rejected)
       out.warnings.push_back("spectral refinement rejected: its map fits a functional map worse (residual " +
                              std::to_string(refined.residual) + ") than the dense map (" +
                              std::to_string(refined.seed_residual) + "); the dense map is kept");
     out.map = std::move(refined.map);
     out.timings.spectral_refinement = seconds_since(t0);
+    // 9. The flip-free choice: a descriptor functional-map candidate against the refined map.
+    if (o.flip_free.enabled) {
+      t0 = clock::now();
+      say("flip-free choice (descriptor functional map)");
+      FlipFreeResult c = flip_free_choice(src.mesh, src_basis, dst.mesh, dst_basis, out.map, o.flip_free, o.zoomout,
+                                          threads);
+      out.descriptor_map_chosen = c.descriptor_map_chosen;
+      out.map = std::move(c.map);
+      out.timings.flip_free = seconds_since(t0);
+    }
   }
   out.timings.total = seconds_since(t_start);
   return out;

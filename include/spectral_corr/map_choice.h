@@ -1,0 +1,174 @@
+#pragma once
+/// \file map_choice.h
+/// \brief Choose among dense candidate maps of one pair (the pipeline's refined map, the
+/// descriptor functional map's, ...) by an intrinsic, orientation-aware criterion: the energy of
+/// descriptor_fmap.h (descriptor preservation, Laplacian and descriptor commutativity,
+/// orientation) at the functional map each candidate induces.
+///
+/// Why this criterion: on humans the spectral assignment can return the half-turn of the truth
+/// (left/right mirror composed with front/back), which keeps orientation, so a triple-product
+/// vote cannot see it, and which is nearly an isometry, so a map's own spectral residual barely
+/// sees it. The descriptor energy is evaluated on the same terms for every candidate, in the same
+/// basis: the descriptors see front from back, the orientation term sees the mirror.
+
+#include <spectral_corr/descriptor_fmap.h>
+#include <spectral_corr/exceptions.h>
+#include <spectral_corr/laplace_basis.h>
+#include <spectral_corr/types.h>
+#include <spectral_corr/zoomout.h>
+
+#include <Eigen/Dense>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace spectral_corr {
+
+/// \brief The k by k functional map a point map induces: the least-squares C with
+/// Φt[T(v)] ≈ Φs[v] C over the source basis rows with an image (mass-weighted; zoomout.h's fit).
+/// \param map  #V(src mesh) target vertex of each source vertex (-1: none)
+/// \throw InvalidInputError when no source row has an image in the target basis
+inline Eigen::MatrixXd functional_map_of(const LaplaceBasis& src, const LaplaceBasis& dst, const VertexMap& map, int k) {
+  int dst_vertices = 0;
+  for (int w : dst.vertices) dst_vertices = std::max(dst_vertices, w + 1);
+  std::vector<int> dst_row(dst_vertices, -1);
+  for (size_t r = 0; r < dst.vertices.size(); ++r) dst_row[dst.vertices[r]] = static_cast<int>(r);
+  std::vector<std::pair<int, int>> rows;  // (source row, target row)
+  for (size_t r = 0; r < src.vertices.size(); ++r) {
+    const int v = src.vertices[r];
+    const int w = v < map.size() ? map(v) : -1;
+    if (w >= 0 && w < dst_vertices && dst_row[w] >= 0) rows.emplace_back(static_cast<int>(r), dst_row[w]);
+  }
+  if (rows.empty()) throw InvalidInputError("functional_map_of: no source vertex has an image in the target basis");
+  Eigen::MatrixXd A(rows.size(), k), B(rows.size(), k);
+  Eigen::VectorXd weight(rows.size());
+  for (size_t i = 0; i < rows.size(); ++i) {
+    A.row(i) = src.functions.row(rows[i].first).head(k);
+    B.row(i) = dst.functions.row(rows[i].second).head(k);
+    weight(i) = src.mass(rows[i].first);
+  }
+  const Eigen::MatrixXd AtW = A.transpose() * weight.asDiagonal();
+  return (AtW * A).ldlt().solve(AtW * B);
+}
+
+/// How one candidate map is judged (choose_map).
+struct CandidateScore {
+  /// min over C of the mass-weighted |Φs C - Φt[T]|^2 per unit mass and per eigenfunction, in
+  /// energy.k eigenfunctions (zoomout.h's spectral_residual): how far the map is from a smooth one
+  double residual = 0;
+  /// the orientation term of \p energy at that C over the same term for the reversed orientation:
+  /// below 1 the map preserves orientation, above 1 it mirrors (nan without orientation operators)
+  double orientation_ratio = 0;
+  double energy = 0;  ///< the whole energy at that C (reported, not used in the choice)
+};
+
+/// Result of choose_map.
+struct MapChoice {
+  size_t chosen = 0;                   ///< index into the candidates
+  std::vector<CandidateScore> scores;  ///< one per candidate
+};
+
+/// \brief Score each candidate by the functional map it induces in energy.k eigenfunctions
+/// (functional_map_of), then choose: candidates that reverse orientation (ratio > 1) are out
+/// unless all do; among the rest the lowest residual, but a challenger replaces candidate 0
+/// (the incumbent) only with a residual lower by the factor \p margin (< (1 - margin) times).
+///
+/// The residual after ZoomOut separates the half-turned human from the true map (a half-turn is
+/// only nearly an isometry: feet, face and hands do not fit), the orientation ratio the mirror
+/// (which fits as well as the truth).
+/// \param energy      built with orientation operators (orientation_weight > 0) for the filter
+/// \param candidates  each #V(src mesh) (-1: unmatched); the pipeline's map first
+/// \throw InvalidInputError for no candidates or a candidate without any matched basis vertex
+inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
+                            const std::vector<VertexMap>& candidates, double margin = 0.1) {
+  if (candidates.empty()) throw InvalidInputError("choose_map: no candidate map");
+  const int k = energy.k;
+  int dst_vertices = 0;
+  for (int w : dst.vertices) dst_vertices = std::max(dst_vertices, w + 1);
+  std::vector<int> dst_row(dst_vertices, -1);
+  for (size_t r = 0; r < dst.vertices.size(); ++r) dst_row[dst.vertices[r]] = static_cast<int>(r);
+  MapChoice out;
+  for (const VertexMap& m : candidates) {
+    CandidateScore score;
+    const Eigen::MatrixXd C = functional_map_of(src, dst, m, k);
+    double sum = 0, mass = 0;
+    for (size_t r = 0; r < src.vertices.size(); ++r) {
+      const int v = src.vertices[r];
+      const int w = v < m.size() ? m(v) : -1;
+      if (w < 0 || w >= dst_vertices || dst_row[w] < 0) continue;
+      sum += src.mass(r) * (src.functions.row(r).head(k) * C - dst.functions.row(dst_row[w]).head(k)).squaredNorm();
+      mass += src.mass(r);
+    }
+    score.residual = sum / mass / k;
+    const double preserving = detail::commutator_energy(C, energy.Ot, energy.Os, energy.orientation_sign);
+    const double reversing = detail::commutator_energy(C, energy.Ot, energy.Os, -energy.orientation_sign);
+    score.orientation_ratio = reversing > 0 ? preserving / reversing : std::numeric_limits<double>::quiet_NaN();
+    score.energy = energy(C);
+    out.scores.push_back(score);
+  }
+  auto reversed = [&](size_t c) { return out.scores[c].orientation_ratio > 1.0; };
+  bool any_preserving = false;
+  for (size_t c = 0; c < candidates.size(); ++c) any_preserving = any_preserving || !reversed(c);
+  auto eligible = [&](size_t c) { return !any_preserving || !reversed(c); };
+  // the incumbent, or the first eligible candidate if the incumbent is out
+  size_t chosen = 0;
+  double best = eligible(0) ? (1.0 - margin) * out.scores[0].residual : std::numeric_limits<double>::infinity();
+  for (size_t c = 1; c < candidates.size(); ++c)
+    if (eligible(c) && out.scores[c].residual < best) {
+      best = out.scores[c].residual;
+      chosen = c;
+    }
+  out.chosen = chosen;
+  return out;
+}
+
+/// Options of flip_free_choice.
+struct FlipFreeOptions {
+  /// Compute the descriptor functional map's candidate and choose (off: the pipeline's map stays)
+  bool enabled = true;
+  /// The candidate's functional map. WKS from the first 30 eigenpairs (pyFM's choice: the
+  /// descriptors of the full 120 made the candidate wrong on more FAUST pairs, see bench notes).
+  DescriptorMapOptions descriptors = [] {
+    DescriptorMapOptions d;
+    d.size = 30;
+    d.descriptors.basis_size = 30;
+    return d;
+  }();
+  double margin = 0.1;  ///< a challenger's residual must be this fraction below the pipeline map's
+};
+
+/// Result of flip_free_choice.
+struct FlipFreeResult {
+  VertexMap map;                 ///< the chosen map
+  bool descriptor_map_chosen = false;
+  MapChoice choice;              ///< scores of (0) the pipeline's map, (1) the descriptor candidate
+  double descriptor_solve_residual = 0;  ///< of the least-squares functional map
+};
+
+/// \brief The flip-free step after the spectral refinement: a second, independent candidate map
+/// from the descriptor functional map (descriptor_fmap.h) refined by the same ZoomOut, then
+/// choose_map between it and the pipeline's refined map.
+/// \param src_mesh, dst_mesh    the meshes the bases are over
+/// \param src_basis, dst_basis  the bases zoomout used (at least descriptors.size eigenfunctions)
+/// \param map                   #V(src mesh) the pipeline's refined map
+/// \param zoomout_options       the refinement of the candidate (the pipeline's)
+/// \throw InvalidInputError, SolverError as descriptor_functional_map
+inline FlipFreeResult flip_free_choice(const Mesh& src_mesh, const LaplaceBasis& src_basis, const Mesh& dst_mesh,
+                                       const LaplaceBasis& dst_basis, const VertexMap& map,
+                                       const FlipFreeOptions& options, const ZoomOutOptions& zoomout_options,
+                                       int threads = 1) {
+  const FunctionalMapEnergy energy =
+      functional_map_energy(src_mesh, src_basis, dst_mesh, dst_basis, options.descriptors);
+  FlipFreeResult out;
+  const Eigen::MatrixXd C = minimize_functional_map_energy(energy, &out.descriptor_solve_residual);
+  VertexMap seed = point_map_from_functional_map(src_basis, dst_basis, C, src_mesh.num_vertices(), threads);
+  for (Eigen::Index v = 0; v < seed.size(); ++v)
+    if (seed(v) < 0 && v < map.size()) seed(v) = map(v);  // outside the basis: the pipeline's image
+  VertexMap candidate = zoomout(src_basis, dst_basis, seed, zoomout_options, threads).map;
+  out.choice = choose_map(energy, src_basis, dst_basis, {map, candidate}, options.margin);
+  out.descriptor_map_chosen = out.choice.chosen == 1;
+  out.map = out.descriptor_map_chosen ? std::move(candidate) : map;
+  return out;
+}
+
+}  // namespace spectral_corr

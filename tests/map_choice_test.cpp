@@ -1,0 +1,111 @@
+// The orientation-aware choice between dense candidate maps (map_choice.h) on procedural shapes:
+// a bilaterally symmetric shape against a rotated copy, where the identity and the mirror fit a
+// functional map equally well and only the orientation term tells them apart, and an asymmetric
+// shape in two poses, where the residual tells the truth from a scrambled map.
+#include <spectral_corr/map_choice.h>
+#include <spectral_corr/mesh_checks.h>
+#include <spectral_corr/procedural_meshes.h>
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+using namespace spectral_corr;
+
+namespace {
+LaplaceBasis basis_of(const Mesh& m, int size) {
+  LaplaceBasisOptions options;
+  options.size = size;
+  return laplace_basis(cotan_laplacian(m, Eigen::VectorXi::Ones(m.num_vertices())), options);
+}
+
+/// Head, tail and two pairs of legs mirrored across x = 0 (the icosphere's vertices are mirrored too).
+Mesh symmetric_creature(int subdivisions) {
+  using V3 = Eigen::Vector3d;
+  return procedural::lobed_sphere(subdivisions, {{V3(0, 1, 0.3).normalized(), 0.9, 0.5},
+                                                 {V3(0, -1, 0.1).normalized(), 1.7, 0.3},
+                                                 {V3(0.6, 0.5, -1).normalized(), 1.3, 0.3},
+                                                 {V3(-0.6, 0.5, -1).normalized(), 1.3, 0.3},
+                                                 {V3(0.6, -0.6, -1).normalized(), 0.9, 0.35},
+                                                 {V3(-0.6, -0.6, -1).normalized(), 0.9, 0.35}});
+}
+
+VertexMap mirror_vertices(const Mesh& m) {
+  VertexMap out(m.num_vertices());
+  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
+    Eigen::RowVector3d p = m.V.row(v);
+    p.x() = -p.x();
+    Eigen::Index best;
+    (m.V.rowwise() - p).rowwise().squaredNorm().minCoeff(&best);
+    out(v) = static_cast<int>(best);
+  }
+  return out;
+}
+
+double mean_error(const Mesh& dst, const VertexMap& map, const VertexMap& truth) {
+  double sum = 0;
+  for (Eigen::Index v = 0; v < map.size(); ++v) sum += (dst.V.row(map(v)) - dst.V.row(truth(v))).norm();
+  return sum / map.size() / std::sqrt(surface_area(dst));
+}
+
+VertexMap identity(Eigen::Index n) { return VertexMap::LinSpaced(n, 0, static_cast<int>(n - 1)); }
+}  // namespace
+
+TEST_CASE("choose_map: the mirror of a symmetric shape fits as well as the truth but reverses orientation") {
+  const Mesh m = symmetric_creature(3);
+  const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(0.7, Eigen::Vector3d(0, 1, 1).normalized()).toRotationMatrix(),
+                                           Eigen::Vector3d(2, 0, 0));
+  const LaplaceBasis bm = basis_of(m, 60), br = basis_of(r, 60);
+  DescriptorMapOptions options;
+  options.size = 20;
+  const FunctionalMapEnergy energy = functional_map_energy(m, bm, r, br, options);
+  const VertexMap id = identity(m.num_vertices()), mirror = mirror_vertices(m);
+  // the mirror is the incumbent: the challenger must win although its residual is no lower
+  const MapChoice choice = choose_map(energy, bm, br, {mirror, id}, 0.1);
+  INFO("residuals " << choice.scores[0].residual << ", " << choice.scores[1].residual << "; orientation ratios "
+                    << choice.scores[0].orientation_ratio << ", " << choice.scores[1].orientation_ratio);
+  CHECK(choice.chosen == 1);
+  CHECK(choice.scores[0].orientation_ratio > 1.0);
+  CHECK(choice.scores[1].orientation_ratio < 1.0);
+  CHECK(choice.scores[0].residual < 3 * choice.scores[1].residual + 1e-6);  // the residual alone cannot tell
+  // and the identity as incumbent stays
+  CHECK(choose_map(energy, bm, br, {id, mirror}, 0.1).chosen == 0);
+}
+
+TEST_CASE("choose_map: the incumbent stays unless a challenger's residual is lower by the margin") {
+  const Mesh a = procedural::articulated_blob(3, 0.0, 0.0), b = procedural::articulated_blob(3, 0.6, -0.4);
+  const LaplaceBasis ba = basis_of(a, 40), bb = basis_of(b, 40);
+  DescriptorMapOptions options;
+  options.size = 15;
+  const FunctionalMapEnergy energy = functional_map_energy(a, ba, b, bb, options);
+  const VertexMap id = identity(a.num_vertices());
+  VertexMap scrambled = id;  // every 5th vertex sent to an unrelated one
+  for (Eigen::Index v = 0; v < scrambled.size(); v += 5) scrambled(v) = static_cast<int>((v * 7919) % scrambled.size());
+  const MapChoice c = choose_map(energy, ba, bb, {scrambled, id}, 0.1);
+  CHECK(c.chosen == 1);
+  CHECK(c.scores[1].residual < 0.5 * c.scores[0].residual);
+  CHECK(choose_map(energy, ba, bb, {id, scrambled}, 0.1).chosen == 0);
+  CHECK(choose_map(energy, ba, bb, {id, id}, 0.1).chosen == 0);  // a tie keeps the incumbent
+}
+
+TEST_CASE("flip_free_choice: a mirrored map of a symmetric shape is replaced by the descriptor map") {
+  const Mesh m = symmetric_creature(3);
+  const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(1.2, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(),
+                                           Eigen::Vector3d(0, 0, 3));
+  const LaplaceBasis bm = basis_of(m, 60), br = basis_of(r, 60);
+  const VertexMap id = identity(m.num_vertices()), mirror = mirror_vertices(m);
+  FlipFreeOptions options;
+  options.descriptors.size = 20;
+  options.descriptors.descriptors.basis_size = 0;  // WKS from all 60 (the procedural shape has few features)
+  ZoomOutOptions zoomout;
+  zoomout.initial_size = 10;
+  zoomout.final_size = 60;
+  const FlipFreeResult out = flip_free_choice(m, bm, r, br, mirror, options, zoomout, 1);
+  INFO("to identity " << mean_error(r, out.map, id) << ", to mirror " << mean_error(r, out.map, mirror));
+  CHECK(out.descriptor_map_chosen);
+  CHECK(out.descriptor_solve_residual < 1e-10);
+  CHECK(mean_error(r, out.map, id) < 0.05);
+  // a correct incumbent is kept
+  const FlipFreeResult kept = flip_free_choice(m, bm, r, br, id, options, zoomout, 1);
+  CHECK(kept.map == id);
+}
