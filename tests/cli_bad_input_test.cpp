@@ -677,13 +677,11 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
 // themselves at b9c6554); exact geodesics give 160/160 (the case above). [!shouldfail] keeps ctest
 // green while the bug is open and turns red once it is fixed: then drop the tag, and move this
 // case back into the list above.
+// Fixed by the flip-free choice (map_choice.h): the descriptor functional map's candidate wins
+// over the refined map that slipped about the tube's axis.
 TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (default geodesics)",
-          "[cli][valid][bug4][!shouldfail]") {
-  if (!sc_test::cli_built()) {
-    // SC_REQUIRE_CLI() would pass, which [!shouldfail] reports as a failure
-    WARN("SKIPPED: the CLI " << sc_test::cli_path() << " was not built (SPECTRAL_CORR_BUILD_APPS=OFF?)");
-    FAIL("not run");
-  }
+          "[cli][valid][bug4]") {
+  SC_REQUIRE_CLI();
   TempDir dir;
   const sc::Mesh t = open_tube();
   check_valid_case(dir, {"open_tube_boundary", "", "", t, moved(t), {"-n", "40"}, ""});

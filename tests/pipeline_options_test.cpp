@@ -56,6 +56,11 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"refinement.search_factor", [](PipelineOptions& o) { o.refinement.search_factor = 2.0; }},
       {"dense.num_anchors", [](PipelineOptions& o) { o.dense.num_anchors = 8; }},
       {"dense.slack_factor", [](PipelineOptions& o) { o.dense.slack_factor = 3.0; }},
+      {"flip_free.enabled", [](PipelineOptions& o) { o.flip_free.enabled = false; }},
+      {"flip_free.descriptors.size", [](PipelineOptions& o) { o.flip_free.descriptors.size = 40; }},
+      {"flip_free.descriptors.descriptors.basis_size",
+       [](PipelineOptions& o) { o.flip_free.descriptors.descriptors.basis_size = 50; }},
+      {"flip_free.margin", [](PipelineOptions& o) { o.flip_free.margin = 0.2; }},
   };
 }
 
@@ -100,6 +105,10 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(refinement.search_factor);
   SC_COMPARE(dense.num_anchors);
   SC_COMPARE(dense.slack_factor);
+  SC_COMPARE(flip_free.enabled);
+  SC_COMPARE(flip_free.descriptors.size);
+  SC_COMPARE(flip_free.descriptors.descriptors.basis_size);
+  SC_COMPARE(flip_free.margin);
 #undef SC_COMPARE
   return out;
 }
@@ -120,7 +129,8 @@ TEST_CASE("paper_options sets exactly the paper's switches", "[pipeline_options]
   const std::set<std::string> expected = {"affinity.neighbourhood_factor", "geodesic_scale",
                                           "hypotheses",                   "reassignment.rounds",
                                           "reassignment.orientation_rounds", "symmetry.max_self_maps",
-                                          "selection.prefer_orientation_preserving", "refinement.iterations"};
+                                          "selection.prefer_orientation_preserving", "refinement.iterations",
+                                          "flip_free.enabled"};
   CHECK(differing_fields(p, d) == expected);
   CHECK(p.affinity.neighbourhood_factor == 0.0);  // global affinity: every pair interacts
   CHECK_FALSE(p.geodesic_scale);                  // sqrt(area) scale
@@ -130,6 +140,7 @@ TEST_CASE("paper_options sets exactly the paper's switches", "[pipeline_options]
   CHECK(p.symmetry.max_self_maps == 0);
   CHECK_FALSE(p.selection.prefer_orientation_preserving);
   CHECK(p.refinement.iterations == 0);
+  CHECK_FALSE(p.flip_free.enabled);
   // switches the defaults already have at the paper's values stay there
   CHECK(p.affinity.relative_tolerance == 0.0);
   CHECK(p.affinity.diagonal == 0.0);

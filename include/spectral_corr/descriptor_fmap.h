@@ -26,6 +26,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <algorithm>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -244,6 +245,10 @@ inline Eigen::MatrixXd minimize_functional_map_energy(const FunctionalMapEnergy&
     detail::add_commutator_normal(energy.Dt[d], energy.Ds[d], energy.commutativity_weight, H);
   for (size_t d = 0; d < energy.Os.size(); ++d)
     detail::add_commutator_normal(energy.Ot[d], energy.orientation_sign * energy.Os[d], energy.orientation_weight, H);
+  // A ridge of 1e-9 times the mean diagonal: negligible on a well-posed pair, but a shape with
+  // repeated eigenvalues (a near-sphere of 162 vertices: some (λs_i - λt_j) vanish and the
+  // descriptors span fewer than k directions) has a singular H without it.
+  H.diagonal().array() += 1e-9 * H.diagonal().mean() + std::numeric_limits<double>::min();
   const Eigen::LLT<Eigen::MatrixXd> llt(H);
   if (llt.info() != Eigen::Success)
     throw SolverError("minimize_functional_map_energy: the " + std::to_string(N) + " by " + std::to_string(N) +

@@ -126,8 +126,9 @@ inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasi
 struct FlipFreeOptions {
   /// Compute the descriptor functional map's candidate and choose (off: the pipeline's map stays)
   bool enabled = true;
-  /// The candidate's functional map. WKS from the first 30 eigenpairs (pyFM's choice: the
-  /// descriptors of the full 120 made the candidate wrong on more FAUST pairs, see bench notes).
+  /// The candidate's functional map: k = 30, WKS from the first 30 eigenpairs (pyFM's choice;
+  /// measured on 20 FAUST 5k pairs, the candidate alone was wrong on 6 pairs, against 9 with WKS
+  /// from all 120 eigenpairs and 5 of 8 hard pairs without the orientation term).
   DescriptorMapOptions descriptors = [] {
     DescriptorMapOptions d;
     d.size = 30;

@@ -336,10 +336,14 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     if (o.flip_free.enabled) {
       t0 = clock::now();
       say("flip-free choice (descriptor functional map)");
-      FlipFreeResult c = flip_free_choice(src.mesh, src_basis, dst.mesh, dst_basis, out.map, o.flip_free, o.zoomout,
-                                          threads);
-      out.descriptor_map_chosen = c.descriptor_map_chosen;
-      out.map = std::move(c.map);
+      try {
+        FlipFreeResult c = flip_free_choice(src.mesh, src_basis, dst.mesh, dst_basis, out.map, o.flip_free,
+                                            o.zoomout, threads);
+        out.descriptor_map_chosen = c.descriptor_map_chosen;
+        out.map = std::move(c.map);
+      } catch (const std::exception& e) {  // an optional second opinion: the refined map stands
+        out.warnings.push_back(std::string("flip-free choice skipped: ") + e.what());
+      }
       out.timings.flip_free = seconds_since(t0);
     }
   }
