@@ -677,13 +677,23 @@ TEST_CASE("unusual but valid meshes get a full-length map", "[cli][valid]") {
   }
 }
 
-// Known failure: bug 4 in docs/robustness.md ("Rigid copy of an open tube mapped with a twist").
-// With CGAL's heat geodesics (intrinsic Delaunay, `-g heat`, the default until 2026-12-15) the open
-// tube is matched to its rigidly moved copy with parts of it rotated by one segment about the tube
-// axis (51 of 160 vertices on themselves at b9c6554); exact geodesics and our heat method (the
-// default now) give 160/160 (the cases above). [!shouldfail] keeps ctest green while the bug is
-// open and turns red once it is fixed: then drop the tag, and move this case into the list above.
+// Bug 4 in docs/robustness.md ("Rigid copy of an open tube mapped with a twist"), with CGAL's
+// heat geodesics (`-g heat`, the default until 2026-12-15): the map slips about the tube's axis
+// (51 of 160 vertices on themselves at b9c6554). Exact geodesics and our heat method give 160/160
+// (the cases above), and since the flip-free choice (map_choice.h) CGAL's geodesics do too: the
+// descriptor functional map's candidate replaces the slipped map.
 TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (CGAL heat geodesics)",
+          "[cli][valid][bug4]") {
+  SC_REQUIRE_CLI();
+  TempDir dir;
+  const sc::Mesh t = open_tube();
+  check_valid_case(dir, {"open_tube_boundary", "", "", t, moved(t), {"-n", "40", "-g", "heat"}, ""});
+}
+
+// Known failure: the slip of bug 4 itself, with CGAL's heat geodesics and without the flip-free
+// choice. [!shouldfail] keeps ctest green while the bug is open and turns red once it is fixed:
+// then drop the tag.
+TEST_CASE("bug 4: the open tube with CGAL heat geodesics and no flip-free choice slips",
           "[cli][valid][bug4][!shouldfail]") {
   if (!sc_test::cli_built()) {
     // SC_REQUIRE_CLI() would pass, which [!shouldfail] reports as a failure
@@ -692,7 +702,7 @@ TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (CGA
   }
   TempDir dir;
   const sc::Mesh t = open_tube();
-  check_valid_case(dir, {"open_tube_boundary", "", "", t, moved(t), {"-n", "40", "-g", "heat"}, ""});
+  check_valid_case(dir, {"open_tube_boundary", "", "", t, moved(t), {"-n", "40", "-g", "heat", "--flip-free", "0"}, ""});
   // what the map does instead: the mean segment offset k' - k of each ring (0 = right)
   const std::vector<long> map = map_entries(dir / "open_tube_boundary.map");
   std::ostringstream slip;

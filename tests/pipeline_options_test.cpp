@@ -63,6 +63,11 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"zoomout.fit_vertices", [](PipelineOptions& o) { o.zoomout.fit_vertices = 0; }},
       {"zoomout.approximation", [](PipelineOptions& o) { o.zoomout.approximation = 0.5; }},
       {"zoomout.global_search_size", [](PipelineOptions& o) { o.zoomout.global_search_size = 0; }},
+      {"flip_free.enabled", [](PipelineOptions& o) { o.flip_free.enabled = false; }},
+      {"flip_free.descriptors.size", [](PipelineOptions& o) { o.flip_free.descriptors.size = 40; }},
+      {"flip_free.descriptors.descriptors.basis_size",
+       [](PipelineOptions& o) { o.flip_free.descriptors.descriptors.basis_size = 50; }},
+      {"flip_free.margin", [](PipelineOptions& o) { o.flip_free.margin = 0.2; }},
   };
 }
 
@@ -114,6 +119,10 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(zoomout.fit_vertices);
   SC_COMPARE(zoomout.approximation);
   SC_COMPARE(zoomout.global_search_size);
+  SC_COMPARE(flip_free.enabled);
+  SC_COMPARE(flip_free.descriptors.size);
+  SC_COMPARE(flip_free.descriptors.descriptors.basis_size);
+  SC_COMPARE(flip_free.margin);
 #undef SC_COMPARE
   return out;
 }
@@ -135,7 +144,7 @@ TEST_CASE("paper_options sets exactly the paper's switches", "[pipeline_options]
                                           "hypotheses",                   "reassignment.rounds",
                                           "reassignment.orientation_rounds", "symmetry.max_self_maps",
                                           "selection.prefer_orientation_preserving", "refinement.iterations",
-                                          "zoomout.final_size"};
+                                          "zoomout.final_size", "flip_free.enabled"};
   CHECK(differing_fields(p, d) == expected);
   CHECK(p.affinity.neighbourhood_factor == 0.0);  // global affinity: every pair interacts
   CHECK_FALSE(p.geodesic_scale);                  // sqrt(area) scale
@@ -145,6 +154,7 @@ TEST_CASE("paper_options sets exactly the paper's switches", "[pipeline_options]
   CHECK(p.symmetry.max_self_maps == 0);
   CHECK_FALSE(p.selection.prefer_orientation_preserving);
   CHECK(p.refinement.iterations == 0);
+  CHECK_FALSE(p.flip_free.enabled);
   // switches the defaults already have at the paper's values stay there
   CHECK(p.affinity.relative_tolerance == 0.0);
   CHECK(p.affinity.diagonal == 0.0);
