@@ -91,6 +91,7 @@ const NumberOption<int> int_options[] = {
     {"zoomout_start", [](O& o) -> int& { return o.zoomout.initial_size; }, 1, 1000},
     {"zoomout_step", [](O& o) -> int& { return o.zoomout.step; }, 1, 1000},
     {"zoomout_global", [](O& o) -> int& { return o.zoomout.global_search_size; }, 0, 1000},
+    {"flip_free_size", [](O& o) -> int& { return o.flip_free.descriptors.size; }, 2, 200},
     {"dense_anchors", [](O& o) -> int& { return o.dense.num_anchors; }, 1, 1000},
     {"orient_neighbours", [](O& o) -> int& { return o.solve.orientation.neighbours; }, 2, 100},
     {"orient_skip", [](O& o) -> int& { return o.solve.orientation.skip; }, 0, 100},
@@ -104,6 +105,7 @@ const NumberOption<double> real_options[] = {
     {"c", [](O& o) -> double& { return o.affinity.c_factor; }, 0.01, 100.0},
     {"relative_tolerance", [](O& o) -> double& { return o.affinity.relative_tolerance; }, 0.0, 10.0},
     {"neighbourhood", [](O& o) -> double& { return o.affinity.neighbourhood_factor; }, 0.0, 1000.0},
+    {"flip_free_margin", [](O& o) -> double& { return o.flip_free.margin; }, 0.0, 1.0},
 };
 const FlagOption flag_options[] = {
     {"area_scale", [](O& o) -> bool& { return o.geodesic_scale; }, false},
@@ -111,6 +113,7 @@ const FlagOption flag_options[] = {
 };
 constexpr const char* kGeodesics = "geodesics";
 constexpr const char* kPaper = "paper";
+constexpr const char* kFlipFree = "flip_free";  ///< a bool that is on by default (the CLI's --flip-free 0|1)
 
 std::string python_type_name(nb::handle h) { return nb::type_name(h.type()).c_str(); }
 
@@ -180,6 +183,7 @@ std::vector<std::string> option_names() {
   for (const auto& o : flag_options) names.push_back(o.name);
   names.push_back(kGeodesics);
   names.push_back(kPaper);
+  names.push_back(kFlipFree);
   return names;
 }
 
@@ -222,6 +226,10 @@ sc::PipelineOptions options_from(const nb::dict& kwargs) {
       paper = flag_value(kPaper, value);
       known = true;
     }
+    if (name == kFlipFree) {
+      o.flip_free.enabled = flag_value(kFlipFree, value);
+      known = true;
+    }
     if (!known) {
       std::string all;
       for (const auto& n : option_names()) all += (all.empty() ? "" : ", ") + n;
@@ -240,6 +248,7 @@ nb::dict options_dict(sc::PipelineOptions o) {
   for (const auto& opt : flag_options) d[opt.name] = opt.field(o) == opt.value_when_set;
   d[kGeodesics] = sc::to_string(o.geodesics);
   d[kPaper] = false;
+  d[kFlipFree] = o.flip_free.enabled;
   return d;
 }
 
