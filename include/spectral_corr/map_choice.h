@@ -165,7 +165,12 @@ inline FlipFreeResult flip_free_choice(const Mesh& src_mesh, const LaplaceBasis&
   VertexMap seed = point_map_from_functional_map(src_basis, dst_basis, C, src_mesh.num_vertices(), threads);
   for (Eigen::Index v = 0; v < seed.size(); ++v)
     if (seed(v) < 0 && v < map.size()) seed(v) = map(v);  // outside the basis: the pipeline's image
-  VertexMap candidate = zoomout(src_basis, dst_basis, seed, zoomout_options, threads).map;
+  // The descriptor map is a global guess, not a map to sharpen: its refinement searches every
+  // target vertex in every iteration (with the local search beyond 30 functions, TOSCA
+  // michael0 -> michael1 stayed flipped: 0.52 direct vs 0.016).
+  ZoomOutOptions candidate_options = zoomout_options;
+  candidate_options.global_search_size = 0;
+  VertexMap candidate = zoomout(src_basis, dst_basis, seed, candidate_options, threads).map;
   out.choice = choose_map(energy, src_basis, dst_basis, {map, candidate}, options.margin);
   out.descriptor_map_chosen = out.choice.chosen == 1;
   out.map = out.descriptor_map_chosen ? std::move(candidate) : map;
