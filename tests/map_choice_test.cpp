@@ -10,46 +10,15 @@
 
 #include <cmath>
 
+#include "spectral_test_shapes.h"
+
 using namespace spectral_corr;
 
-namespace {
-LaplaceBasis basis_of(const Mesh& m, int size) {
-  LaplaceBasisOptions options;
-  options.size = size;
-  return laplace_basis(cotan_laplacian(m, Eigen::VectorXi::Ones(m.num_vertices())), options);
-}
-
-/// Head, tail and two pairs of legs mirrored across x = 0 (the icosphere's vertices are mirrored too).
-Mesh symmetric_creature(int subdivisions) {
-  using V3 = Eigen::Vector3d;
-  return procedural::lobed_sphere(subdivisions, {{V3(0, 1, 0.3).normalized(), 0.9, 0.5},
-                                                 {V3(0, -1, 0.1).normalized(), 1.7, 0.3},
-                                                 {V3(0.6, 0.5, -1).normalized(), 1.3, 0.3},
-                                                 {V3(-0.6, 0.5, -1).normalized(), 1.3, 0.3},
-                                                 {V3(0.6, -0.6, -1).normalized(), 0.9, 0.35},
-                                                 {V3(-0.6, -0.6, -1).normalized(), 0.9, 0.35}});
-}
-
-VertexMap mirror_vertices(const Mesh& m) {
-  VertexMap out(m.num_vertices());
-  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
-    Eigen::RowVector3d p = m.V.row(v);
-    p.x() = -p.x();
-    Eigen::Index best;
-    (m.V.rowwise() - p).rowwise().squaredNorm().minCoeff(&best);
-    out(v) = static_cast<int>(best);
-  }
-  return out;
-}
-
-double mean_error(const Mesh& dst, const VertexMap& map, const VertexMap& truth) {
-  double sum = 0;
-  for (Eigen::Index v = 0; v < map.size(); ++v) sum += (dst.V.row(map(v)) - dst.V.row(truth(v))).norm();
-  return sum / map.size() / std::sqrt(surface_area(dst));
-}
-
-VertexMap identity(Eigen::Index n) { return VertexMap::LinSpaced(n, 0, static_cast<int>(n - 1)); }
-}  // namespace
+using sc_test::basis_of;
+using sc_test::identity;
+using sc_test::mean_error;
+using sc_test::mirror_vertices;
+using sc_test::symmetric_creature;
 
 TEST_CASE("choose_map: the mirror of a symmetric shape fits as well as the truth but reverses orientation") {
   const Mesh m = symmetric_creature(3);

@@ -10,23 +10,14 @@
 #include <random>
 #include <vector>
 
+#include "spectral_test_shapes.h"
+
 using namespace spectral_corr;
 
+using sc_test::basis_of;
+using sc_test::mean_error;
+
 namespace {
-LaplaceBasis basis_of(const Mesh& m, int size) {
-  LaplaceBasisOptions options;
-  options.size = size;
-  return laplace_basis(cotan_laplacian(m, Eigen::VectorXi::Ones(m.num_vertices())), options);
-}
-
-/// Mean Euclidean distance on \p dst between each vertex's image and its true image (identity),
-/// in units of sqrt(area).
-double mean_error(const Mesh& dst, const VertexMap& map) {
-  double sum = 0;
-  for (Eigen::Index v = 0; v < map.size(); ++v) sum += (dst.V.row(map(v)) - dst.V.row(v)).norm();
-  return sum / map.size() / std::sqrt(surface_area(dst));
-}
-
 /// The identity with every vertex moved to a random vertex among its nearest (Euclidean) in dst:
 /// a noisy map that still has the right global layout.
 VertexMap perturbed_identity(const Mesh& dst, int nearest, unsigned seed) {

@@ -1,0 +1,65 @@
+#pragma once
+// Shared by the spectral-stage tests (zoomout, descriptor functional map, map choice): a basis
+// over a whole mesh, a mirror-symmetric creature with its mirror map, and map errors.
+#include <spectral_corr/laplace_basis.h>
+#include <spectral_corr/mesh_checks.h>
+#include <spectral_corr/procedural_meshes.h>
+#include <spectral_corr/types.h>
+
+#include <cmath>
+
+namespace sc_test {
+
+/// The first \p size Laplace–Beltrami eigenfunctions over every vertex of \p m.
+inline spectral_corr::LaplaceBasis basis_of(const spectral_corr::Mesh& m, int size) {
+  spectral_corr::LaplaceBasisOptions options;
+  options.size = size;
+  return spectral_corr::laplace_basis(spectral_corr::cotan_laplacian(m, Eigen::VectorXi::Ones(m.num_vertices())),
+                                      options);
+}
+
+/// A creature with a head, a tail and two pairs of legs mirrored across the plane x = 0 (and the
+/// icosphere's vertices are mirrored too): its only self-isometries are the identity and the mirror.
+inline spectral_corr::Mesh symmetric_creature(int subdivisions) {
+  using V3 = Eigen::Vector3d;
+  return spectral_corr::procedural::lobed_sphere(subdivisions, {{V3(0, 1, 0.3).normalized(), 0.9, 0.5},
+                                                                {V3(0, -1, 0.1).normalized(), 1.7, 0.3},
+                                                                {V3(0.6, 0.5, -1).normalized(), 1.3, 0.3},
+                                                                {V3(-0.6, 0.5, -1).normalized(), 1.3, 0.3},
+                                                                {V3(0.6, -0.6, -1).normalized(), 0.9, 0.35},
+                                                                {V3(-0.6, -0.6, -1).normalized(), 0.9, 0.35}});
+}
+
+/// The vertex at the mirror image (x -> -x) of each vertex.
+inline spectral_corr::VertexMap mirror_vertices(const spectral_corr::Mesh& m) {
+  spectral_corr::VertexMap out(m.num_vertices());
+  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
+    Eigen::RowVector3d p = m.V.row(v);
+    p.x() = -p.x();
+    Eigen::Index best;
+    (m.V.rowwise() - p).rowwise().squaredNorm().minCoeff(&best);
+    out(v) = static_cast<int>(best);
+  }
+  return out;
+}
+
+/// The identity map on \p n vertices.
+inline spectral_corr::VertexMap identity(Eigen::Index n) {
+  return spectral_corr::VertexMap::LinSpaced(n, 0, static_cast<int>(n - 1));
+}
+
+/// Mean Euclidean distance on \p dst between each vertex's image and its image under \p truth,
+/// in units of sqrt(area).
+inline double mean_error(const spectral_corr::Mesh& dst, const spectral_corr::VertexMap& map,
+                         const spectral_corr::VertexMap& truth) {
+  double sum = 0;
+  for (Eigen::Index v = 0; v < map.size(); ++v) sum += (dst.V.row(map(v)) - dst.V.row(truth(v))).norm();
+  return sum / map.size() / std::sqrt(spectral_corr::surface_area(dst));
+}
+
+/// mean_error against the identity (the same vertices in two poses).
+inline double mean_error(const spectral_corr::Mesh& dst, const spectral_corr::VertexMap& map) {
+  return mean_error(dst, map, identity(map.size()));
+}
+
+}  // namespace sc_test
