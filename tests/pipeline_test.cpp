@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 
+#include "spectral_test_shapes.h"
 #include "test_helpers.h"
 
 using namespace spectral_corr;
@@ -50,6 +51,37 @@ TEST_CASE("a mesh matched to a rigidly moved, vertex-permuted copy recovers the 
   CHECK(ev.mean < 0.03);
   CHECK(ev.within_005 > 0.9);
   CHECK(ev.within_025 == 1.0);
+}
+
+TEST_CASE("orientation: a symmetric creature matched to its mirror image and to a rotated copy", "[pipeline][orientation]") {
+  // The mirror image (x -> -x, winding reversed so it stays outward) has two isometric maps from
+  // the creature: the index identity, which reverses orientation, and the creature's own mirror
+  // symmetry, which preserves it (and puts every vertex where it was in space). Distances cannot
+  // tell them apart; the pipeline must choose the orientation-preserving one.
+  const Mesh a = sc_test::symmetric_creature(3);
+  Mesh mirrored = a;
+  mirrored.V.col(0) = -a.V.col(0);
+  mirrored.F.col(1).swap(mirrored.F.col(2));
+  const VertexMap preserving = sc_test::mirror_vertices(a);
+  const VertexMap reversing = sc_test::identity(a.num_vertices());
+  PipelineOptions o = small_options();
+  const MatchResult to_mirror = match(a, mirrored, o);
+  REQUIRE(to_mirror.map.size() == a.num_vertices());
+  const double error_preserving = sc_test::mean_error(mirrored, to_mirror.map, preserving);
+  const double error_reversing = sc_test::mean_error(mirrored, to_mirror.map, reversing);
+  INFO("mirror image: mean error " << error_preserving << " against the orientation-preserving map, "
+                                   << error_reversing << " against the reversing one");
+  CHECK(error_preserving < 0.03);
+  CHECK(error_reversing > 0.15);
+  // a rotated copy keeps the index identity (orientation-preserving, and not the mirror)
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(1.3, Eigen::Vector3d(0.2, 1, -0.4).normalized()).toRotationMatrix();
+  const Mesh rotated = procedural::rigidly_moved(a, R, Eigen::Vector3d(-1, 2, 0.5));
+  const MatchResult to_rotated = match(a, rotated, o);
+  const double error_identity = sc_test::mean_error(rotated, to_rotated.map, reversing);
+  const double error_mirror = sc_test::mean_error(rotated, to_rotated.map, preserving);
+  INFO("rotated copy: mean error " << error_identity << " against the identity, " << error_mirror << " against the mirror");
+  CHECK(error_identity < 0.03);
+  CHECK(error_mirror > 0.15);
 }
 
 TEST_CASE("two poses of an articulated shape are matched accurately", "[pipeline]") {
