@@ -18,6 +18,7 @@
 #include <spectral_corr/zoomout.h>
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <limits>
 #include <string>
 #include <vector>
@@ -136,6 +137,17 @@ struct FlipFreeOptions {
     return d;
   }();
   double margin = 0.1;  ///< a challenger's residual must be this fraction below the pipeline map's
+  /// Basis growth per iteration of the candidate's ZoomOut (the pipeline's step is for the
+  /// final map; the candidate only has to be good enough to be judged and, when chosen, accurate).
+  /// Measured on TOSCA 5k (48 pairs) and FAUST 5k (20 pairs): 10 instead of 5 chose the same map
+  /// on every pair, every error within 0.001, and took 0.5 s less per pair.
+  int refinement_step = 10;
+  /// The candidate is judged after a cheaper ZoomOut: global searches up to this basis size,
+  /// local ones beyond (zoomout.h's global_search_size). Only a chosen candidate is refined again
+  /// with global searches throughout, which is more accurate for a map that starts far from sharp.
+  /// 0 = judge the fully refined candidate. Measured on TOSCA 5k (48 pairs) and FAUST 5k (20):
+  /// global up to 60 chose the same map as global throughout on 67 of 68 pairs, at half the cost.
+  int screening_global_size = 60;
 };
 
 /// Result of flip_free_choice.
@@ -147,8 +159,9 @@ struct FlipFreeResult {
 };
 
 /// \brief The flip-free step after the spectral refinement: a second, independent candidate map
-/// from the descriptor functional map (descriptor_fmap.h) refined by the same ZoomOut, then
-/// choose_map between it and the pipeline's refined map.
+/// from the descriptor functional map (descriptor_fmap.h) refined by ZoomOut, then choose_map
+/// between it and the pipeline's refined map; a chosen candidate is refined again, globally
+/// (FlipFreeOptions::screening_global_size).
 /// \param src_mesh, dst_mesh    the meshes the bases are over
 /// \param src_basis, dst_basis  the bases zoomout used (at least descriptors.size eigenfunctions)
 /// \param map                   #V(src mesh) the pipeline's refined map
@@ -166,13 +179,22 @@ inline FlipFreeResult flip_free_choice(const Mesh& src_mesh, const LaplaceBasis&
   for (Eigen::Index v = 0; v < seed.size(); ++v)
     if (seed(v) < 0 && v < map.size()) seed(v) = map(v);  // outside the basis: the pipeline's image
   // The descriptor map is a global guess, not a map to sharpen: its refinement searches every
-  // target vertex in every iteration (with the local search beyond 30 functions, TOSCA
-  // michael0 -> michael1 stayed flipped: 0.52 direct vs 0.016).
+  // target vertex well beyond the pipeline's 30 functions (with the local search beyond 30,
+  // TOSCA michael0 -> michael1 stayed flipped: 0.52 direct vs 0.016). It starts at the functional
+  // map's own size, as pyFM's ZoomOut does: refitting at 20 functions first discards part of
+  // what the 30 by 30 map knows (michael0 -> michael1: 0.0157 from 20, 0.0091 from 30; the 48
+  // TOSCA pairs 0.0189 -> 0.0187, the 20 FAUST pairs 0.0442 -> 0.0443).
   ZoomOutOptions candidate_options = zoomout_options;
   candidate_options.global_search_size = 0;
-  VertexMap candidate = zoomout(src_basis, dst_basis, seed, candidate_options, threads).map;
+  candidate_options.initial_size = std::max(zoomout_options.initial_size, energy.k);
+  candidate_options.step = std::max(1, options.refinement_step);
+  ZoomOutOptions screening_options = candidate_options;
+  screening_options.global_search_size = std::max(0, options.screening_global_size);
+  VertexMap candidate = zoomout(src_basis, dst_basis, seed, screening_options, threads).map;
   out.choice = choose_map(energy, src_basis, dst_basis, {map, candidate}, options.margin);
   out.descriptor_map_chosen = out.choice.chosen == 1;
+  if (out.descriptor_map_chosen && screening_options.global_search_size > 0)
+    candidate = zoomout(src_basis, dst_basis, seed, candidate_options, threads).map;
   out.map = out.descriptor_map_chosen ? std::move(candidate) : map;
   return out;
 }
