@@ -146,10 +146,13 @@ inline VertexMap point_map_from_functional_map(const LaplaceBasis& src, const La
                                                const Eigen::MatrixXd& C, Eigen::Index num_src_vertices,
                                                int threads = 1) {
   const Eigen::Index k = C.rows();
-  // The exact linear scan (one GEMM per block of queries), not a kd-tree: a descriptor map's
-  // embedding points are not yet near their queries, and at k = 30 on 5k-vertex TOSCA and FAUST
-  // pairs the scan took 0.08 s against the exact tree's 0.18-0.25 s, with the same map.
-  const KnnIndex index(dst.functions.leftCols(k) * C.transpose(), KnnIndexOptions{});
+  // Up to 10k target vertices the exact linear scan (one GEMM per block of queries): at k = 30 on
+  // 5k-vertex TOSCA and FAUST pairs it took 0.08 s against the exact kd-tree's 0.18-0.25 s, with
+  // the same map. Its cost grows with #Vs * #Vt, the tree's about with #V log #V: at 52k
+  // vertices the scan made the flip-free step 1.6x slower (TOSCA michael0 -> michael1).
+  KnnIndexOptions search;
+  if (dst.functions.rows() > 10000) search.max_tree_dimension = static_cast<int>(k);
+  const KnnIndex index(dst.functions.leftCols(k) * C.transpose(), search);
   const Eigen::VectorXi nearest = index.query(src.functions.leftCols(k), 1, threads).indices.col(0);
   VertexMap map = VertexMap::Constant(num_src_vertices, -1);
   for (Eigen::Index r = 0; r < nearest.size(); ++r) map(src.vertices[r]) = dst.vertices[nearest(r)];

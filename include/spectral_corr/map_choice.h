@@ -148,6 +148,11 @@ struct FlipFreeOptions {
   /// 0 = judge the fully refined candidate. Measured on TOSCA 5k (48 pairs) and FAUST 5k (20):
   /// global up to 60 chose the same map as global throughout on 67 of 68 pairs, at half the cost.
   int screening_global_size = 60;
+  /// Screen only when the source basis has at most this many vertices. At 52k vertices (TOSCA
+  /// michael0 -> michael1) the screening's local searches made the step slower, 55 s against
+  /// 37 s: its rows outside the fit start the last, local iteration from the descriptor map's
+  /// images and walk far. Between 5k (a gain) and 52k (a loss) the break-even is not measured.
+  int screening_max_vertices = 20000;
 };
 
 /// Result of flip_free_choice.
@@ -189,7 +194,8 @@ inline FlipFreeResult flip_free_choice(const Mesh& src_mesh, const LaplaceBasis&
   candidate_options.initial_size = std::max(zoomout_options.initial_size, energy.k);
   candidate_options.step = std::max(1, options.refinement_step);
   ZoomOutOptions screening_options = candidate_options;
-  screening_options.global_search_size = std::max(0, options.screening_global_size);
+  const bool screen = static_cast<Eigen::Index>(src_basis.vertices.size()) <= options.screening_max_vertices;
+  screening_options.global_search_size = screen ? std::max(0, options.screening_global_size) : 0;
   VertexMap candidate = zoomout(src_basis, dst_basis, seed, screening_options, threads).map;
   out.choice = choose_map(energy, src_basis, dst_basis, {map, candidate}, options.margin);
   out.descriptor_map_chosen = out.choice.chosen == 1;
