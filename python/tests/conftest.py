@@ -107,3 +107,33 @@ def network_shapes(count=6, subdivisions=2):
 #: match options of the network tests: small base sets and basis (a pair of 162-vertex shapes in
 #: a fraction of a second), the refinement and the spectral refinement on
 NETWORK_OPTIONS = {"samples": 40, "zoomout": 40, "threads": 1}
+
+
+def interrupt_child(script, ready, delay=0.0):
+    """Run `script` in a child Python on the bundled creature pair (argv[1], argv[2]), read its
+    output until `ready(line)` holds for a line, wait `delay` seconds, send SIGINT and collect the
+    rest. Returns (return code, stripped output lines, seconds from SIGINT to exit)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    child = subprocess.Popen(
+        [sys.executable, "-c", script, str(DATA / "creature_a.off"), str(DATA / "creature_b.off")],
+        stdout=subprocess.PIPE, text=True,
+    )
+    try:
+        lines = []
+        for line in child.stdout:
+            lines.append(line.strip())
+            if ready(line):
+                break
+        time.sleep(delay)
+        sent = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        rest, _ = child.communicate(timeout=120)
+        latency = time.monotonic() - sent
+    finally:
+        if child.poll() is None:
+            child.kill()
+    return child.returncode, lines + rest.split("\n"), latency

@@ -1,12 +1,7 @@
 """Ctrl-C (SIGINT) stops a long match cleanly with KeyboardInterrupt, at the next stage."""
-import os
-import signal
-import subprocess
-import sys
 import textwrap
-import time
 
-from conftest import DATA
+from conftest import interrupt_child
 
 CHILD = textwrap.dedent(
     """
@@ -32,26 +27,9 @@ CHILD = textwrap.dedent(
 
 
 def test_ctrl_c_interrupts_a_match():
-    child = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(DATA / "creature_a.off"), str(DATA / "creature_b.off")],
-        stdout=subprocess.PIPE, text=True,
-    )
-    try:
-        lines = []
-        for line in child.stdout:  # wait until the match is under way
-            lines.append(line.strip())
-            # the first stage of the pair's own work: the match is well under way
-            if "alignment" in line:
-                break
-        sent = time.monotonic()
-        child.send_signal(signal.SIGINT)
-        rest, _ = child.communicate(timeout=120)
-        latency = time.monotonic() - sent
-    finally:
-        if child.poll() is None:
-            child.kill()
-    lines += rest.split("\n")
-    assert child.returncode == 0, lines
+    # the first stage of the pair's own work: the match is well under way
+    returncode, lines, latency = interrupt_child(CHILD, ready=lambda line: "alignment" in line)
+    assert returncode == 0, lines
     assert "interrupted" in lines and "finished" not in lines, lines
     assert "next match 2562" in lines, lines
     # stopped within a stage or two, long before the 20 refinement rounds

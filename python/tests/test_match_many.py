@@ -1,8 +1,6 @@
 """match_many(): each pair equals match(); a bad shape fails only its pairs; Ctrl-C; and the
 prepared shapes under it (prepare_shape, match_prepared, pickling, the cache directory)."""
-import os
 import pickle
-import signal
 import subprocess
 import sys
 import textwrap
@@ -13,7 +11,7 @@ import numpy as np
 import pytest
 
 import spectral_corr
-from conftest import DATA, NETWORK_OPTIONS, network_shapes
+from conftest import NETWORK_OPTIONS, interrupt_child, network_shapes
 
 
 class DuckMesh:
@@ -129,23 +127,10 @@ CHILD = textwrap.dedent(
 
 
 def test_ctrl_c_interrupts_match_many():
-    child = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(DATA / "creature_a.off"), str(DATA / "creature_b.off")],
-        stdout=subprocess.PIPE, text=True,
-    )
-    try:
-        lines = [child.stdout.readline().strip()]
-        assert lines == ["started"], lines
-        time.sleep(3)  # the shapes are prepared, the first pairs under way (8 pairs take minutes)
-        sent = time.monotonic()
-        child.send_signal(signal.SIGINT)
-        rest, _ = child.communicate(timeout=120)
-        latency = time.monotonic() - sent
-    finally:
-        if child.poll() is None:
-            child.kill()
-    lines += rest.split("\n")
-    assert child.returncode == 0, lines
+    # 3 s after the start: the shapes are prepared, the first pairs under way (8 pairs take minutes)
+    returncode, lines, latency = interrupt_child(CHILD, ready=lambda line: line.strip() == "started", delay=3)
+    assert lines[0] == "started", lines
+    assert returncode == 0, lines
     assert any(s.startswith("interrupted") for s in lines) and "finished" not in lines, lines
     assert "next match 2562" in lines, lines
     assert latency < 60, latency
