@@ -14,11 +14,7 @@
 
 using namespace spectral_corr;
 
-using sc_test::basis_of;
-using sc_test::identity;
-using sc_test::mean_error;
-using sc_test::mirror_vertices;
-using sc_test::symmetric_creature;
+using namespace sc_test;  // the shared shapes and errors (spectral_test_shapes.h)
 
 TEST_CASE("choose_map: the mirror of a symmetric shape fits as well as the truth but reverses orientation") {
   const Mesh m = symmetric_creature(3);

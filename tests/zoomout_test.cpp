@@ -14,8 +14,7 @@
 
 using namespace spectral_corr;
 
-using sc_test::basis_of;
-using sc_test::mean_error;
+using namespace sc_test;  // the shared shapes and errors (spectral_test_shapes.h)
 
 namespace {
 /// The identity with every vertex moved to a random vertex among its nearest (Euclidean) in dst:
