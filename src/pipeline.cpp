@@ -52,7 +52,9 @@ std::string describe_options(const PipelineOptions& o) {
          std::to_string(o.zoomout.final_size) + "/" + std::to_string(o.zoomout.fit_vertices) + "/" +
          num(o.zoomout.approximation) + "/" + std::to_string(o.zoomout.global_search_size) +
          " flip_free=" + flag(o.flip_free.enabled) + ":" + std::to_string(o.flip_free.descriptors.size) + ":" +
-         std::to_string(o.flip_free.descriptors.descriptors.basis_size) + ":" + num(o.flip_free.margin) +
+         std::to_string(o.flip_free.descriptors.descriptors.basis_size) + ":" + num(o.flip_free.margin) + ":" +
+         std::to_string(o.flip_free.refinement_step) + "/" + std::to_string(o.flip_free.screening_global_size) + "/" +
+         std::to_string(o.flip_free.screening_max_vertices) +
          " orient=" + std::to_string(o.solve.orientation.neighbours) + "/" + std::to_string(o.solve.orientation.skip) +
          " seed=" + std::to_string(o.seed);
 }

@@ -68,6 +68,9 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"flip_free.descriptors.descriptors.basis_size",
        [](PipelineOptions& o) { o.flip_free.descriptors.descriptors.basis_size = 50; }},
       {"flip_free.margin", [](PipelineOptions& o) { o.flip_free.margin = 0.2; }},
+      {"flip_free.refinement_step", [](PipelineOptions& o) { o.flip_free.refinement_step = 5; }},
+      {"flip_free.screening_global_size", [](PipelineOptions& o) { o.flip_free.screening_global_size = 0; }},
+      {"flip_free.screening_max_vertices", [](PipelineOptions& o) { o.flip_free.screening_max_vertices = 100; }},
   };
 }
 
@@ -123,6 +126,9 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(flip_free.descriptors.size);
   SC_COMPARE(flip_free.descriptors.descriptors.basis_size);
   SC_COMPARE(flip_free.margin);
+  SC_COMPARE(flip_free.refinement_step);
+  SC_COMPARE(flip_free.screening_global_size);
+  SC_COMPARE(flip_free.screening_max_vertices);
 #undef SC_COMPARE
   return out;
 }
