@@ -97,12 +97,13 @@ add_library(spectral_corr
   src/heat_geodesics.cpp
   src/knn_flann.cpp
   src/pipeline.cpp
+  src/proxy.cpp
   src/match_many.cpp
   src/shape_cache.cpp)
 add_library(spectral_corr::spectral_corr ALIAS spectral_corr)
 target_link_libraries(spectral_corr
   PUBLIC spectral_corr_headers
-  PRIVATE OpenMeshCore flann::flann_cpp CGAL::CGAL ZLIB::ZLIB Threads::Threads)
+  PRIVATE OpenMeshCore OpenMeshTools flann::flann_cpp CGAL::CGAL ZLIB::ZLIB Threads::Threads)
 if(TARGET CGAL::Eigen3_support)
   target_link_libraries(spectral_corr PRIVATE CGAL::Eigen3_support)
 endif()

@@ -101,6 +101,11 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
       ->check(CLI::Range(2, 100))->capture_default_str();
   app.add_option("--orient-skip", o.solve.orientation.skip, "nearest anchors skipped in the orientation vote")
       ->check(CLI::Range(0, 100))->capture_default_str();
+  app.add_option("--proxy-above", o.proxy.max_vertices,
+                 "meshes with more vertices are matched through a decimated proxy and the map lifted back (0 = never)")
+      ->check(CLI::Range(0, 1000000000))->capture_default_str();
+  app.add_option("--proxy-vertices", o.proxy.vertices, "vertex count of the decimated proxy")
+      ->check(CLI::Range(100, 100000000))->capture_default_str();
   app.add_option("-s,--seed", o.seed, "seed of the sampling start vertex")->capture_default_str();
   app.add_option("-t,--threads", o.threads, "worker threads (0 = all cores); results do not depend on it")
       ->check(CLI::Range(0, 256))->capture_default_str();

@@ -77,8 +77,11 @@ std::string verbose_report(const sc::MatchResult& r) {
   s << "time (s): geodesic setup " << fixed(t.geodesic_setup) << ", sampling " << fixed(t.sampling) << ", MDS+align "
     << fixed(t.embedding) << ", assignment " << fixed(t.assignment) << ", refinement " << fixed(t.refinement)
     << ", dense " << fixed(t.dense) << ", spectral refinement " << fixed(t.spectral_refinement)
-    << ", flip-free choice " << fixed(t.flip_free) << ", total "
+    << ", flip-free choice " << fixed(t.flip_free) << ", proxy " << fixed(t.proxy) << ", total "
     << fixed(t.total);
+  if (r.src_proxy_vertices > 0 || r.dst_proxy_vertices > 0)
+    s << "\nmatched through proxies of " << r.src_proxy_vertices << " (source) and " << r.dst_proxy_vertices
+      << " (target) vertices (0 = the mesh itself)";
   return s.str();
 }
 

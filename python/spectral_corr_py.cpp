@@ -95,6 +95,8 @@ const NumberOption<int> int_options[] = {
     {"dense_anchors", [](O& o) -> int& { return o.dense.num_anchors; }, 1, 1000},
     {"orient_neighbours", [](O& o) -> int& { return o.solve.orientation.neighbours; }, 2, 100},
     {"orient_skip", [](O& o) -> int& { return o.solve.orientation.skip; }, 0, 100},
+    {"proxy_above", [](O& o) -> int& { return o.proxy.max_vertices; }, 0, 1e9},
+    {"proxy_vertices", [](O& o) -> int& { return o.proxy.vertices; }, 100, 1e8},
     {"threads", [](O& o) -> int& { return o.threads; }, 0, 256},
 };
 const NumberOption<unsigned> unsigned_options[] = {
@@ -323,6 +325,8 @@ nb::dict result_dict(sc::MatchResult& r, const sc::PipelineOptions& o, std::vect
   timings["refinement"] = t.refinement;
   timings["dense"] = t.dense;
   timings["spectral_refinement"] = t.spectral_refinement;
+  timings["flip_free"] = t.flip_free;
+  timings["proxy"] = t.proxy;
   timings["total"] = t.total;
   d["timings"] = timings;
   warnings.insert(warnings.end(), r.warnings.begin(), r.warnings.end());

@@ -56,15 +56,29 @@ std::string describe_options(const PipelineOptions& o) {
          std::to_string(o.flip_free.refinement_step) + "/" + std::to_string(o.flip_free.screening_global_size) + "/" +
          std::to_string(o.flip_free.screening_max_vertices) +
          " orient=" + std::to_string(o.solve.orientation.neighbours) + "/" + std::to_string(o.solve.orientation.skip) +
-         " seed=" + std::to_string(o.seed);
+         " seed=" + std::to_string(o.seed) + " proxy=" + std::to_string(o.proxy.max_vertices) + ":" +
+         std::to_string(o.proxy.vertices);
 }
 
 PreparedShape prepare_shape(const Mesh& mesh, const PipelineOptions& options, const std::string& where) {
   const auto t0 = std::chrono::steady_clock::now();
   validate_mesh(mesh, where);
-  auto solver = std::make_shared<const GeodesicSolver>(mesh, options.geodesics);
-  const double setup = detail::seconds_since(t0);
-  PreparedShape out = prepare_shape_with<GeodesicSolver>(mesh, std::move(solver), options);
+  ProxyMesh proxy;
+  const bool decimate = options.proxy.max_vertices > 0 && mesh.V.rows() > options.proxy.max_vertices;
+  if (decimate) {
+    if (options.progress)
+      options.progress(where + ": decimating " + std::to_string(mesh.V.rows()) + " vertices to a proxy of " +
+                       std::to_string(options.proxy.vertices));
+    proxy = decimate_to_proxy(mesh, options.proxy.vertices);
+    validate_mesh(proxy.mesh, where + " (its decimated proxy)");
+  }
+  const double proxy_seconds = detail::seconds_since(t0);
+  const Mesh& matched = decimate ? proxy.mesh : mesh;
+  auto solver = std::make_shared<const GeodesicSolver>(matched, options.geodesics);
+  const double setup = detail::seconds_since(t0) - proxy_seconds;
+  PreparedShape out = prepare_shape_with<GeodesicSolver>(matched, std::move(solver), options);
+  out.proxy = std::move(proxy.lift);
+  out.proxy_seconds = proxy_seconds;
   out.setup_seconds = setup;
   return out;
 }
@@ -89,11 +103,13 @@ MatchResult match(const Mesh& src, const Mesh& dst, const PipelineOptions& optio
   parallel_invoke(
       resolve_threads(options.threads) >= 2, [&] { S = prepare_shape(src, options, "source mesh"); },
       [&] { T = prepare_shape(dst, options, "target mesh"); });
+  const double proxy = std::max(S.proxy_seconds, T.proxy_seconds);
   const double setup = std::max(S.setup_seconds, T.setup_seconds);
   const double sampling = std::max(S.sampling_seconds, T.sampling_seconds);
   const double basis = std::max(S.basis_seconds, T.basis_seconds);
   const double prepared = detail::seconds_since(t0);
   MatchResult result = match_prepared(std::move(S), std::move(T), options);
+  result.timings.proxy += proxy;
   result.timings.geodesic_setup = setup;
   result.timings.sampling = sampling;
   result.timings.spectral_refinement += basis;  // the bases are computed per shape

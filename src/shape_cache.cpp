@@ -126,6 +126,12 @@ std::string payload_of(const PreparedShape& s, const std::vector<std::string>& n
   w.put_matrix(as_vector(s.basis.vertices));
   w.put_matrix(as_vector(s.basis.neighbour_start));
   w.put_matrix(as_vector(s.basis.neighbours));
+  w.put_matrix(s.proxy.original);
+  w.put_matrix(s.proxy.full_positions);
+  w.put_matrix(s.proxy.owner);
+  w.put_matrix(s.proxy.corners);
+  w.put_matrix(s.proxy.weights);
+  w.put<double>(s.proxy_seconds);
   w.put<double>(s.sampling_seconds);
   w.put<double>(s.basis_seconds);
   w.put<std::uint64_t>(notes.size());
@@ -162,6 +168,12 @@ CachedShape shape_from_payload(Reader& r) {
   get_vector(s.basis.vertices);
   get_vector(s.basis.neighbour_start);
   get_vector(s.basis.neighbours);
+  r.get_matrix(s.proxy.original);
+  r.get_matrix(s.proxy.full_positions);
+  r.get_matrix(s.proxy.owner);
+  r.get_matrix(s.proxy.corners);
+  r.get_matrix(s.proxy.weights);
+  s.proxy_seconds = r.get<double>();
   s.sampling_seconds = r.get<double>();
   s.basis_seconds = r.get<double>();
   const auto num_notes = r.get<std::uint64_t>();
@@ -189,6 +201,18 @@ void check_consistent(const PreparedShape& s, const std::string& path) {
                std::is_sorted(b.neighbour_start.begin(), b.neighbour_start.end())));
   for (int w : b.neighbours) ok = ok && w >= 0 && w < nb;
   if (s.mesh.F.size() > 0) ok = ok && s.mesh.F.minCoeff() >= 0 && s.mesh.F.maxCoeff() < nv;
+  // the lift: one original vertex per proxy vertex, one owner, triangle and weights per given vertex
+  const ProxyLift& p = s.proxy;
+  const Eigen::Index nf = p.full_positions.rows();
+  if (p.empty()) {
+    ok = ok && nf == 0 && p.owner.size() == 0 && p.corners.size() == 0 && p.weights.size() == 0;
+  } else {
+    ok = ok && p.original.size() == nv && p.full_positions.cols() == 3 && p.owner.size() == nf &&
+         p.corners.rows() == nf && p.corners.cols() == 3 && p.weights.rows() == nf && p.weights.cols() == 3;
+    ok = ok && p.original.minCoeff() >= 0 && p.original.maxCoeff() < nf;
+    ok = ok && (nf == 0 || (p.owner.minCoeff() >= -1 && p.owner.maxCoeff() < nv && p.corners.minCoeff() >= 0 &&
+                            p.corners.maxCoeff() < nv));
+  }
   if (!ok) throw IoError(path + ": shape cache entry is inconsistent (sizes or indices disagree)");
 }
 
@@ -208,7 +232,8 @@ std::string describe_shape_options(const PipelineOptions& o) {
   char radius[64];
   std::snprintf(radius, sizeof radius, "%.17g", o.radius_factor);
   return "geodesics=" + to_string(o.geodesics) + " samples=" + std::to_string(o.num_samples) + " radius=" + radius +
-         " seed=" + std::to_string(o.seed) + " basis=" + std::to_string(o.zoomout.final_size);
+         " seed=" + std::to_string(o.seed) + " basis=" + std::to_string(o.zoomout.final_size) +
+         " proxy=" + std::to_string(o.proxy.max_vertices) + ":" + std::to_string(o.proxy.vertices);
 }
 
 std::string shape_cache_file_name(const ShapeCacheKey& key) {

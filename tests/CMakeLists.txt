@@ -58,6 +58,7 @@ sc_add_test(laplace_basis_test)
 sc_add_test(zoomout_test)
 sc_add_test(descriptor_fmap_test)
 sc_add_test(map_choice_test)
+sc_add_test(proxy_test)
 sc_add_test(shape_cache_test)
 sc_add_test(match_many_test)
 

@@ -71,6 +71,8 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"flip_free.refinement_step", [](PipelineOptions& o) { o.flip_free.refinement_step = 5; }},
       {"flip_free.screening_global_size", [](PipelineOptions& o) { o.flip_free.screening_global_size = 0; }},
       {"flip_free.screening_max_vertices", [](PipelineOptions& o) { o.flip_free.screening_max_vertices = 100; }},
+      {"proxy.max_vertices", [](PipelineOptions& o) { o.proxy.max_vertices = 0; }},
+      {"proxy.vertices", [](PipelineOptions& o) { o.proxy.vertices = 3000; }},
   };
 }
 
@@ -129,6 +131,8 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(flip_free.refinement_step);
   SC_COMPARE(flip_free.screening_global_size);
   SC_COMPARE(flip_free.screening_max_vertices);
+  SC_COMPARE(proxy.max_vertices);
+  SC_COMPARE(proxy.vertices);
 #undef SC_COMPARE
   return out;
 }

@@ -49,13 +49,15 @@ TEST_CASE("describe_shape_options names exactly the options of the per-shape wor
   p.zoomout.initial_size = 10;  // the basis size is the final one
   p.zoomout.step = 2;
   CHECK(describe_shape_options(p) == base);
-  for (int field = 0; field < 5; ++field) {
+  for (int field = 0; field < 7; ++field) {
     p = o;
     if (field == 0) p.num_samples = 123;
     if (field == 1) p.radius_factor = 0.05;
     if (field == 2) p.seed = 3;
     if (field == 3) p.geodesics = GeodesicMethod::Exact;
     if (field == 4) p.zoomout.final_size = 60;
+    if (field == 5) p.proxy.max_vertices = 0;
+    if (field == 6) p.proxy.vertices = 3000;
     CHECK(describe_shape_options(p) != base);
   }
 }
@@ -97,6 +99,35 @@ TEST_CASE("a prepared shape read back from the cache gives the same map", "[shap
   CHECK_THROWS_WITH(prepared_shape_from_bytes(bytes.substr(0, bytes.size() - 1), ka, "pickled"),
                     Catch::Contains("pickled: shape cache entry is truncated"));
   CHECK_THROWS_WITH(prepared_shape_from_bytes(bytes, kb, "pickled"), Catch::Contains("another mesh"));
+}
+
+TEST_CASE("a shape matched through a proxy keeps its lift in the cache", "[shape_cache][proxy]") {
+  sc_test::TempDir dir("sc_shape_cache");
+  PipelineOptions o = small_options();
+  o.proxy.max_vertices = 500;  // the 642-vertex blobs go through 400-vertex proxies
+  o.proxy.vertices = 400;
+  const PreparedShape A = prepare_shape(procedural::articulated_blob(3, 0.3, -0.2), o);
+  const PreparedShape B = prepare_shape(procedural::articulated_blob(3, -0.5, 0.4), o);
+  REQUIRE_FALSE(A.proxy.empty());
+  CHECK(A.mesh.V.rows() < 450);
+  const ShapeCacheKey ka = key_for("mesh a", o), kb = key_for("mesh b", o);
+  save_prepared_shape(dir / "a", A, ka);
+  save_prepared_shape(dir / "b", B, kb);
+  CachedShape ca = load_prepared_shape(dir / "a", ka), cb = load_prepared_shape(dir / "b", kb);
+  CHECK(ca.shape.proxy.original == A.proxy.original);
+  CHECK(ca.shape.proxy.owner == A.proxy.owner);
+  CHECK(ca.shape.proxy.corners == A.proxy.corners);
+  CHECK((ca.shape.proxy.weights.array() == A.proxy.weights.array()).all());
+  CHECK((ca.shape.proxy.full_positions.array() == A.proxy.full_positions.array()).all());
+  cb.shape.solver = std::make_shared<const GeodesicSolver>(cb.shape.mesh, o.geodesics);
+  const MatchResult direct = match_prepared(A, B, o), cached = match_prepared(ca.shape, cb.shape, o);
+  REQUIRE(direct.map.size() == 642);
+  CHECK(direct.map == cached.map);
+  // a lift that disagrees with the proxy's size is caught on load
+  PreparedShape bad = A;
+  bad.proxy.original.conservativeResize(bad.proxy.original.size() - 1);
+  save_prepared_shape(dir / "bad", bad, ka);
+  CHECK_THROWS_WITH(load_prepared_shape(dir / "bad", ka), Catch::Contains("inconsistent"));
 }
 
 TEST_CASE("a corrupt, truncated or stale cache entry is rejected, saying why", "[shape_cache]") {

@@ -23,6 +23,7 @@
 #include <spectral_corr/map_choice.h>
 #include <spectral_corr/mesh_checks.h>
 #include <spectral_corr/prepared_shape.h>
+#include <spectral_corr/proxy.h>
 #include <spectral_corr/reassignment.h>
 #include <spectral_corr/refinement.h>
 #include <spectral_corr/sampling.h>
@@ -71,6 +72,9 @@ struct PipelineOptions {
   /// after the spectral refinement: a descriptor functional-map candidate and the choice between
   /// it and the refined map (map_choice.h; needs zoomout on)
   FlipFreeOptions flip_free;
+  /// Meshes above proxy.max_vertices are matched through a decimated proxy, the map lifted back
+  /// (proxy.h; prepare_shape() and match(), not the *_with() functions over a caller's solver).
+  ProxyOptions proxy;
   int threads = 0;  ///< worker threads for every stage (0 = hardware concurrency); results do not depend on it
   ProgressFn progress;  ///< called with a short line at the start of each stage; may be empty
 };
@@ -96,10 +100,10 @@ inline PipelineOptions paper_options(PipelineOptions base = {}) {
 /// header): same options, same line; no thread count, no timings.
 std::string describe_options(const PipelineOptions& options);
 
-/// Per-stage wall time in seconds.
+/// Per-stage wall time in seconds (proxy: decimating the larger of the two meshes, plus the lift).
 struct StageTimings {
   double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, refinement = 0, dense = 0,
-         spectral_refinement = 0, flip_free = 0, total = 0;
+         spectral_refinement = 0, flip_free = 0, proxy = 0, total = 0;
 };
 
 /// What was tried for one hypothesis, and the final solution it led to.
@@ -117,8 +121,10 @@ struct HypothesisReport {
 /// The result of match().
 struct MatchResult {
   VertexMap map;                   ///< #V(src): target vertex of each source vertex (-1: unmatched)
-  std::vector<int> base_src;       ///< matched source base vertices (vertex ids)
+  std::vector<int> base_src;       ///< matched source base vertices (vertex ids of the given meshes)
   std::vector<int> base_dst;       ///< their target vertices (vertex ids), after refinement
+  /// vertices of the proxy each shape was matched through (proxy.h); 0 = matched itself
+  int src_proxy_vertices = 0, dst_proxy_vertices = 0;
   std::vector<double> base_score;  ///< eigenvector entry of each matched pair
   int num_src_samples = 0, num_dst_samples = 0;
   double src_radius = 0, dst_radius = 0;  ///< sampling radii (mesh units)
@@ -379,6 +385,21 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
       }
       out.timings.flip_free = seconds_since(t0);
     }
+  }
+  // 10. A map of proxies: lifted to the given meshes (proxy.h).
+  if (!src.proxy.empty() || !dst.proxy.empty()) {
+    t0 = clock::now();
+    say("lifting the map to full resolution");
+    out.map = lift_map(out.map, src.mesh, src.proxy, dst.mesh, dst.proxy, threads);
+    auto original = [](const ProxyLift& lift, std::vector<int>& ids) {
+      if (!lift.empty())
+        for (int& v : ids) v = lift.original(v);
+    };
+    original(src.proxy, out.base_src);
+    original(dst.proxy, out.base_dst);
+    out.src_proxy_vertices = src.proxy.empty() ? 0 : static_cast<int>(src.mesh.V.rows());
+    out.dst_proxy_vertices = dst.proxy.empty() ? 0 : static_cast<int>(dst.mesh.V.rows());
+    out.timings.proxy = seconds_since(t0);
   }
   out.timings.total = seconds_since(t_start);
   return out;

@@ -15,6 +15,7 @@
 #include <spectral_corr/embedding.h>
 #include <spectral_corr/geodesics.h>
 #include <spectral_corr/laplace_basis.h>
+#include <spectral_corr/proxy.h>
 #include <spectral_corr/sampling.h>
 #include <spectral_corr/types.h>
 
@@ -27,7 +28,12 @@ namespace spectral_corr {
 /// a test double in match_with()).
 template <class Solver>
 struct BasicPreparedShape {
-  Mesh mesh;  ///< the validated mesh: V #V by 3, F #F by 3
+  /// The validated mesh every stage works on: V #V by 3, F #F by 3; the proxy of the mesh that
+  /// was given when that one was larger than ProxyOptions::max_vertices (then `proxy` is not empty).
+  Mesh mesh;
+  /// How the vertices of the given mesh lie on `mesh` when `mesh` is its proxy (proxy.h): the map
+  /// of a pair is lifted through it. Empty when the given mesh is `mesh` itself.
+  ProxyLift proxy;
   /// The geodesic solver of `mesh`: the target of a pair needs it (anchor refinement solves new
   /// rows). May be null when the shape is only ever a source (e.g. loaded from a cache without
   /// rebuilding it); match_prepared() then throws if it needs it.
@@ -41,6 +47,7 @@ struct BasicPreparedShape {
   /// component's #n vertices (laplace_basis.h), which the spectral refinement of every pair uses;
   /// empty when the refinement is off (zoomout.final_size 0) or the shape has < 4 base vertices.
   LaplaceBasis basis;
+  double proxy_seconds = 0;     ///< wall time of decimating the given mesh to its proxy
   double setup_seconds = 0;     ///< wall time of building the solver (0 when it was given)
   double sampling_seconds = 0;  ///< wall time of sampling, embedding and normals
   double basis_seconds = 0;     ///< wall time of the Laplace–Beltrami basis

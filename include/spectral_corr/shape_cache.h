@@ -13,7 +13,9 @@
 ///   u64 payload size, u64 payload hash (content_hash of the payload bytes)
 ///   payload: the mesh, unit, component mask, sampling (base vertices, #N by #V rows, radius),
 ///            embedding, normals, Laplace–Beltrami basis (#n by k functions, k values, #n masses,
-///            #n vertices, #n + 1 edge-graph offsets, 2 #E neighbours), timings, notes (str = u64 length + bytes; matrices = i64 rows, i64 cols,
+///            #n vertices, #n + 1 edge-graph offsets, 2 #E neighbours), the proxy lift (#V
+///            original vertices, #Vg by 3 positions, #Vg owners, #Vg by 3 corners and weights of
+///            the given mesh's #Vg vertices; all empty without a proxy), timings, notes (str = u64 length + bytes; matrices = i64 rows, i64 cols,
 ///            column-major values)
 /// Everything is checked on load: any difference in the header, a truncated file or a payload
 /// whose hash differs is an IoError, so that a corrupt or stale entry is recomputed, never
@@ -35,8 +37,9 @@ namespace spectral_corr {
 
 /// Version of the cache file format (and of the per-shape computations it stores).
 /// 2: the Laplace–Beltrami basis. 3: its edge graph (ZoomOut's local search); the default
-/// geodesics became our heat method (a different per-shape options line anyway).
-inline constexpr std::uint32_t shape_cache_format = 3;
+/// geodesics became our heat method (a different per-shape options line anyway). 4: the proxy
+/// lift (proxy.h).
+inline constexpr std::uint32_t shape_cache_format = 4;
 
 /// \brief A 64-bit hash of \p bytes (word-wise FNV-style multiply and xor-shift: not
 /// cryptographic; every change confined to one 8-byte word changes it).

@@ -1,0 +1,148 @@
+#include <spectral_corr/evaluation.h>
+#include <spectral_corr/pipeline.h>
+#include <spectral_corr/procedural_meshes.h>
+#include <spectral_corr/proxy.h>
+
+#include <catch2/catch.hpp>
+
+using namespace spectral_corr;
+
+namespace {
+double mean_edge_length(const Mesh& m) {
+  double sum = 0;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) sum += (m.V.row(m.F(f, c)) - m.V.row(m.F(f, (c + 1) % 3))).norm();
+  return sum / (3.0 * static_cast<double>(m.F.rows()));
+}
+}  // namespace
+
+TEST_CASE("closest_point_barycentric: inside, on an edge, at a corner", "[proxy]") {
+  const Eigen::Vector3d a(0, 0, 0), b(1, 0, 0), c(0, 1, 0);
+  double d2 = 0;
+  Eigen::Vector3d w = detail::closest_point_barycentric(Eigen::Vector3d(0.25, 0.25, 2), a, b, c, d2);
+  CHECK(w.isApprox(Eigen::Vector3d(0.5, 0.25, 0.25)));
+  CHECK(d2 == Approx(4.0));
+  w = detail::closest_point_barycentric(Eigen::Vector3d(0.5, -1, 0), a, b, c, d2);  // below edge ab
+  CHECK(w.isApprox(Eigen::Vector3d(0.5, 0.5, 0)));
+  CHECK(d2 == Approx(1.0));
+  w = detail::closest_point_barycentric(Eigen::Vector3d(-1, -1, 0), a, b, c, d2);  // beyond corner a
+  CHECK(w.isApprox(Eigen::Vector3d(1, 0, 0)));
+  CHECK(d2 == Approx(2.0));
+}
+
+TEST_CASE("decimate_to_proxy keeps a subset of the vertices where they were, and lifts every vertex onto it",
+          "[proxy]") {
+  const Mesh mesh = procedural::creature(4, 0.3, -0.2, 0.2);  // 2562 vertices
+  const ProxyMesh proxy = decimate_to_proxy(mesh, 600);
+  const Eigen::Index np = proxy.mesh.V.rows();
+  CHECK(np >= 600);
+  CHECK(np <= 620);
+  CHECK(proxy.mesh.F.rows() == 2 * np - 4);  // still a closed genus-0 surface
+  REQUIRE(proxy.lift.original.size() == np);
+  for (Eigen::Index p = 0; p < np; ++p) CHECK(proxy.mesh.V.row(p) == mesh.V.row(proxy.lift.original(p)));
+  const ProxyLift& lift = proxy.lift;
+  REQUIRE(lift.owner.size() == mesh.V.rows());
+  CHECK(lift.owner.minCoeff() >= 0);
+  const double edge = mean_edge_length(proxy.mesh);
+  double worst = 0, sum = 0;
+  for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
+    CHECK(lift.weights.row(v).sum() == Approx(1.0));
+    CHECK(lift.weights.row(v).minCoeff() >= 0);
+    Eigen::RowVector3d on_proxy = Eigen::RowVector3d::Zero();
+    for (int c = 0; c < 3; ++c) on_proxy += lift.weights(v, c) * proxy.mesh.V.row(lift.corners(v, c));
+    worst = std::max(worst, (on_proxy - mesh.V.row(v)).norm());
+    sum += (on_proxy - mesh.V.row(v)).norm();
+  }
+  const double mean = sum / static_cast<double>(mesh.V.rows());
+  for (Eigen::Index p = 0; p < np; ++p) CHECK(lift.owner(lift.original(p)) == p);  // a proxy vertex owns itself
+  INFO("distance to the proxy: mean " << mean << ", largest " << worst << "; mean proxy edge " << edge);
+  CHECK(mean < 0.05 * edge);
+  CHECK(worst < edge);  // at the tips of the lobes, which the decimation blunts
+  CHECK_THROWS_AS(decimate_to_proxy(mesh, 3), InvalidInputError);
+}
+
+TEST_CASE("decimate_to_proxy: a mesh OpenMesh cannot take is a clear error", "[proxy]") {
+  // two spheres joined at one vertex: a vertex with two fans of faces
+  const Mesh a = procedural::icosphere(2);
+  Mesh b = procedural::rigidly_moved(a, Eigen::Matrix3d::Identity(), Eigen::Vector3d(2, 0, 0));
+  Mesh joined;
+  joined.V.resize(a.V.rows() + b.V.rows(), 3);
+  joined.V << a.V, b.V;
+  // vertex 0 of b becomes the vertex of a nearest to it
+  Eigen::Index nearest = 0;
+  (a.V.rowwise() - b.V.row(0)).rowwise().norm().minCoeff(&nearest);
+  Eigen::MatrixXi Fb = b.F.array() + static_cast<int>(a.V.rows());
+  for (Eigen::Index i = 0; i < Fb.size(); ++i)
+    if (Fb(i) == a.V.rows()) Fb(i) = static_cast<int>(nearest);
+  joined.F.resize(a.F.rows() + Fb.rows(), 3);
+  joined.F << a.F, Fb;
+  CHECK_THROWS_WITH(decimate_to_proxy(joined, 100), Catch::Contains("--proxy-above 0"));
+}
+
+TEST_CASE("lift_map: the identity of a proxy lifts to (nearly) the identity, undecimated sides pass the map through",
+          "[proxy]") {
+  const Mesh mesh = procedural::creature(4, 0.3, -0.2, 0.2);
+  const ProxyMesh proxy = decimate_to_proxy(mesh, 600);
+  const Eigen::Index np = proxy.mesh.V.rows();
+  VertexMap identity(np);
+  for (Eigen::Index p = 0; p < np; ++p) identity(p) = static_cast<int>(p);
+  const VertexMap lifted = lift_map(identity, proxy.mesh, proxy.lift, proxy.mesh, proxy.lift, 2);
+  REQUIRE(lifted.size() == mesh.V.rows());
+  Eigen::Index exact = 0;
+  double worst = 0;
+  for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) {
+    exact += lifted(v) == v;
+    worst = std::max(worst, (mesh.V.row(lifted(v)) - mesh.V.row(v)).norm());
+  }
+  INFO(exact << " of " << mesh.V.rows() << " vertices map to themselves, worst displacement " << worst);
+  CHECK(exact >= 0.95 * static_cast<double>(mesh.V.rows()));
+  CHECK(worst < mean_edge_length(proxy.mesh));
+  // threads do not change the lift
+  CHECK(lift_map(identity, proxy.mesh, proxy.lift, proxy.mesh, proxy.lift, 1) == lifted);
+
+  // neither side decimated: the map itself (also its -1 entries)
+  VertexMap some(mesh.V.rows());
+  for (Eigen::Index v = 0; v < some.size(); ++v) some(v) = static_cast<int>((v * 7) % some.size());
+  some(5) = -1;
+  CHECK(lift_map(some, mesh, ProxyLift{}, mesh, ProxyLift{}) == some);
+  // only the target decimated: every source vertex goes to the mesh vertex its proxy image is
+  VertexMap to_proxy(mesh.V.rows());
+  for (Eigen::Index v = 0; v < to_proxy.size(); ++v) to_proxy(v) = proxy.lift.owner(v);
+  const VertexMap to_mesh = lift_map(to_proxy, mesh, ProxyLift{}, proxy.mesh, proxy.lift);
+  for (Eigen::Index v = 0; v < to_mesh.size(); ++v) CHECK(to_mesh(v) == proxy.lift.original(to_proxy(v)));
+  CHECK_THROWS_AS(lift_map(identity, mesh, ProxyLift{}, proxy.mesh, proxy.lift), InvalidInputError);
+}
+
+TEST_CASE("a pair above proxy.max_vertices is matched through proxies: accurate, in the given meshes' vertices",
+          "[proxy][pipeline]") {
+  const Mesh a = procedural::creature(5, 0.3, -0.2, 0.2);  // 10242 vertices
+  const Mesh b = procedural::creature(5, -0.7, 0.6, -0.5);
+  PipelineOptions o;
+  o.threads = 2;
+  o.num_samples = 200;
+  o.proxy.max_vertices = 5000;
+  o.proxy.vertices = 2500;
+  const MatchResult r = match(a, b, o);
+  REQUIRE(r.map.size() == a.num_vertices());
+  CHECK(r.src_proxy_vertices >= 2500);
+  CHECK(r.src_proxy_vertices < 2600);
+  CHECK(r.dst_proxy_vertices >= 2500);
+  CHECK(r.map.minCoeff() >= 0);
+  CHECK(r.map.maxCoeff() < b.num_vertices());
+  REQUIRE(r.base_src.size() == r.base_dst.size());
+  for (size_t i = 0; i < r.base_src.size(); ++i) {  // base pairs in the given meshes' numbering
+    CHECK(r.base_src[i] < a.num_vertices());
+    CHECK(r.base_dst[i] < b.num_vertices());
+  }
+  const GeodesicSolver solver(b);
+  GroundTruth every_10th;  // one geodesic row per scored vertex: a subset keeps the test fast
+  for (int v = 0; v < a.num_vertices(); v += 10) {
+    every_10th.src.push_back(v);
+    every_10th.dst.push_back(v);
+  }
+  const Evaluation ev = evaluate_map(r.map, every_10th, solver, surface_area(b), 2);
+  const double err = ev.mean_direct;
+  INFO("mean geodesic error through the proxies " << err);
+  CHECK(err < 0.03);  // the bundled pair (this shape at 2562 vertices, no proxy) gets 0.008
+  CHECK(r.timings.proxy > 0);
+}
