@@ -77,6 +77,7 @@ TEST_CASE("decimate_to_proxy: a mesh OpenMesh cannot take is a clear error", "[p
   joined.F.resize(a.F.rows() + Fb.rows(), 3);
   joined.F << a.F, Fb;
   CHECK_THROWS_WITH(decimate_to_proxy(joined, 100), Catch::Contains("--proxy-above 0"));
+  CHECK_THROWS(validate_mesh(joined, "joined"));  // so the pipeline never gets this far with it
 }
 
 TEST_CASE("lift_map: the identity of a proxy lifts to (nearly) the identity, undecimated sides pass the map through",

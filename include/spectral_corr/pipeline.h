@@ -4,7 +4,9 @@
 /// sample (sampling.h) → embed and align (embedding.h) → solve each hypothesis (candidates.h,
 /// spectral_solve.h) → improve by reassignment, then by orientation (reassignment.h) → compose
 /// with the source's symmetries (symmetry.h) → choose (selection.h) → refine the anchors
-/// (refinement.h) → dense map (dense_map.h).
+/// (refinement.h) → dense map (dense_map.h) → spectral refinement (zoomout.h) → flip-free choice
+/// (map_choice.h) → lift to the given meshes when they were matched through proxies (proxy.h;
+/// prepare_shape() decimates meshes above PipelineOptions::proxy.max_vertices).
 ///
 /// Each shape's own work (solver, sampling, MDS, normals: prepared_shape.h) is split from the work
 /// on the pair: `prepare_shape()` once per shape, then `match_prepared()` for every pair it is in

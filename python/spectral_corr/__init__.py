@@ -58,7 +58,7 @@ class MatchResult:
     ``base_src``, ``base_dst``: the matched base vertex pairs (vertex ids; #B each), ``base_score``
     their eigenvector entries (``base_pairs`` gives them as one #B by 2 array).
     ``timings``: seconds per stage (geodesic_setup, sampling, embedding, assignment, refinement,
-    dense, spectral_refinement, total). ``warnings``: what the CLI would print as warnings. ``hypotheses``: one dict per
+    dense, spectral_refinement, flip_free, proxy, total). ``warnings``: what the CLI would print as warnings. ``hypotheses``: one dict per
     hypothesis tried (chamfer, mirror, scores, ...), ``chosen_hypothesis`` the index of the one used.
     ``options``: the options line the CLI writes into the map header.
     """
@@ -174,7 +174,7 @@ def match(*meshes, progress=None, **options) -> MatchResult:
     "heat-direct", "exact", "fast-heat"), hypotheses, reassign, orient_rounds, improve_hypotheses,
     symmetry_maps, self_alignments, refine, refine_neighbours, refine_unweighted, zoomout,
     zoomout_start, zoomout_step, zoomout_global, flip_free (bool), flip_free_size, flip_free_margin,
-    dense_anchors, orient_neighbours, orient_skip, seed, threads, paper.
+    dense_anchors, orient_neighbours, orient_skip, proxy_above, proxy_vertices, seed, threads, paper.
     ``progress``: optional callable, called with a short line at the start of each stage.
     Returns a :class:`MatchResult`. Raises TypeError (unknown option, wrong type), ValueError
     (option out of the CLI's range; a mesh that is empty, has non-finite coordinates, indices
