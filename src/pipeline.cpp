@@ -65,6 +65,7 @@ PreparedShape prepare_shape(const Mesh& mesh, const PipelineOptions& options, co
   validate_mesh(mesh, where);
   ProxyMesh proxy;
   const bool decimate = options.proxy.max_vertices > 0 && mesh.V.rows() > options.proxy.max_vertices;
+  const auto t_proxy = std::chrono::steady_clock::now();
   if (decimate) {
     if (options.progress)
       options.progress(where + ": decimating " + std::to_string(mesh.V.rows()) + " vertices to a proxy of " +
@@ -72,7 +73,7 @@ PreparedShape prepare_shape(const Mesh& mesh, const PipelineOptions& options, co
     proxy = decimate_to_proxy(mesh, options.proxy.vertices);
     validate_mesh(proxy.mesh, where + " (its decimated proxy)");
   }
-  const double proxy_seconds = detail::seconds_since(t0);
+  const double proxy_seconds = decimate ? detail::seconds_since(t_proxy) : 0.0;
   const Mesh& matched = decimate ? proxy.mesh : mesh;
   auto solver = std::make_shared<const GeodesicSolver>(matched, options.geodesics);
   const double setup = detail::seconds_since(t0) - proxy_seconds;

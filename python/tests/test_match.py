@@ -10,6 +10,17 @@ import spectral_corr
 FAST = {"samples": 60}  # small base sets: a match of the 642-vertex pair in well under a second
 
 
+def test_through_a_proxy_the_map_covers_the_given_meshes(small_pair):
+    (V, F), (W, G) = small_pair
+    r = spectral_corr.match(V, F, W, G, proxy_above=500, proxy_vertices=400, **FAST)
+    assert r.map.shape == (len(V),) and r.map.min() >= 0 and r.map.max() < len(W)
+    assert np.mean(r.map == np.arange(len(V))) > 0.8  # a rigid copy, up to the lift's rounding
+    assert r.timings["proxy"] > 0
+    assert "proxy=500:400" in r.options
+    with pytest.raises(ValueError, match="proxy_vertices"):
+        spectral_corr.match(V, F, W, G, proxy_vertices=10, **FAST)
+
+
 def test_rigid_copy_maps_to_itself(small_pair):
     (V, F), (W, G) = small_pair
     r = spectral_corr.match(V, F, W, G, **FAST)
@@ -20,7 +31,8 @@ def test_rigid_copy_maps_to_itself(small_pair):
     assert np.array_equal(r.base_pairs[:, 0], r.base_src)
     assert np.all(np.diff(r.base_score) <= 0)  # best pairs first
     assert set(r.timings) == {"geodesic_setup", "sampling", "embedding", "assignment", "refinement", "dense",
-                              "spectral_refinement", "total"}
+                              "spectral_refinement", "flip_free", "proxy", "total"}
+    assert r.timings["proxy"] == 0  # 642 vertices: matched directly
     assert r.timings["total"] >= r.timings["assignment"] >= 0
     assert r.warnings == []
     assert r.num_src_samples == r.num_dst_samples == 60
