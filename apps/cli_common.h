@@ -86,6 +86,16 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
                  "spectral refinement: largest basis size whose point map searches every target vertex; larger "
                  "ones move each image locally (0 = global in every iteration)")
       ->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option("--verify", o.verification.max_candidates,
+                 "solutions nearly as consistent as the chosen one, each extended to a dense map and judged by "
+                 "the flip-free criterion, the chosen one included (0 or 1 = off; needs --zoomout)")
+      ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--verify-size", o.verification.screening.final_size,
+                 "basis size of the short ZoomOut each verified solution is judged after")
+      ->check(CLI::Range(2, 1000))->capture_default_str();
+  app.add_option("--verify-margin", o.verification.margin,
+                 "relative residual gain a verified solution needs to replace the chosen one")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   app.add_option("--flip-free", o.flip_free.enabled,
                  "after the spectral refinement, a descriptor functional-map candidate (WKS, orientation term) "
                  "and the choice between it and the refined map (0 = off; needs --zoomout)")

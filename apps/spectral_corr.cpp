@@ -73,6 +73,10 @@ std::string verbose_report(const sc::MatchResult& r) {
     << r.num_dst_samples << " (r=" << fixed(r.dst_radius, 4) << ")\n";
   for (size_t h = 0; h < r.hypotheses.size(); ++h)
     s << hypothesis_line(r.hypotheses[h], static_cast<int>(h) == r.chosen_hypothesis, h + 1);
+  for (const auto& v : r.verified)
+    s << "  verified hypothesis " << v.hypothesis + 1 << (v.hypothesis == r.chosen_hypothesis ? " (chosen)" : "")
+      << ": dense residual " << fixed(v.score.residual, 5) << ", orientation ratio "
+      << fixed(v.score.orientation_ratio, 3) << (v.score.orientation_ratio > 1 ? " (reverses)" : "") << "\n";
   const auto& t = r.timings;
   s << "time (s): geodesic setup " << fixed(t.geodesic_setup) << ", sampling " << fixed(t.sampling) << ", MDS+align "
     << fixed(t.embedding) << ", assignment " << fixed(t.assignment) << ", refinement " << fixed(t.refinement)

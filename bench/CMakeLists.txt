@@ -13,3 +13,8 @@ add_executable(bench_heat_geodesics bench_heat_geodesics.cpp)
 target_link_libraries(bench_heat_geodesics PRIVATE spectral_corr::spectral_corr)
 target_compile_definitions(bench_heat_geodesics PRIVATE SC_SHARED_DATA="${SC_SHARED_DATA}")
 target_compile_options(bench_heat_geodesics PRIVATE -Wall -Wextra)
+
+# Experiment: criteria that tell a map from its half-turned twin (bench/README.md, flip-free choice).
+add_executable(probe_map_choice probe_map_choice.cpp)
+target_link_libraries(probe_map_choice PRIVATE spectral_corr::spectral_corr)
+target_compile_options(probe_map_choice PRIVATE -Wall -Wextra)

@@ -78,6 +78,9 @@ def main():
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--out", default="/tmp/spectral_corr_accuracy")
     ap.add_argument("--quiet", action="store_true", help="summary only")
+    ap.add_argument("--compare-peer", metavar="DIR",
+                    help="also score DIR/<set>/<src>-<dst>.map (e.g. pyFM's) and count the pairs this build "
+                         "is at least as accurate on (direct error)")
     args = ap.parse_args()
     args.quick = False
     sets = args.sets or ["tosca_r5k"]
@@ -109,6 +112,41 @@ def main():
               f"mean flip-accepted {statistics.mean(f for _, _, f, _ in rows):.4f}, "
               + (f"within 0.25 {statistics.mean(within):.4f}, " if within else "")
               + f"median time {statistics.median(r['seconds'] for r, *_ in rows):.2f}s")
+        if args.compare_peer:
+            compare_peer(args, dataset, rows)
+
+
+def compare_peer(args, dataset, rows):
+    """Score the peer's cached maps of the same pairs with the same scorer; per-pair comparison."""
+    peer, both = [], []
+    for r, d, f, _ in rows:
+        stem = os.path.join(args.compare_peer, dataset, f"{r['src']}-{r['dst']}")
+        if not os.path.exists(stem + ".map"):
+            continue
+        cache = stem + ".score.json"
+        ev = json.load(open(cache)) if os.path.exists(cache) else None
+        if ev is None:
+            ev = score(args, dataset, r["cls"], r["src"], r["dst"], stem + ".map")
+            if "error" not in ev:
+                json.dump(ev, open(cache, "w"))
+        if "error" in ev:
+            print(f"{dataset} peer {r['src']}->{r['dst']}: ERROR {ev['error']}")
+            continue
+        pd, pf, _ = direct_and_flip(ev)
+        peer.append((pd, pf))
+        both.append((d, pd))
+    if not peer:
+        print(f"== {dataset} peer: no maps in {args.compare_peer}")
+        return
+    incorrect = sum(pf > rb.INCORRECT for _, pf in peer)
+    flips = sum(pd > rb.INCORRECT >= pf for pd, pf in peer)
+    at_least = sum(d <= pd for d, pd in both)
+    print(f"== {dataset} peer ({args.compare_peer}) {len(peer)} pairs: incorrect {incorrect}, flips {flips}, "
+          f"mean direct {statistics.mean(pd for pd, _ in peer):.4f}, "
+          f"mean flip-accepted {statistics.mean(pf for _, pf in peer):.4f}; this build at least as accurate "
+          f"(direct) on {at_least} of {len(both)} pairs, within 10% on "
+          f"{sum(d <= 1.1 * pd for d, pd in both)}; mean direct on the same pairs: this build "
+          f"{statistics.mean(d for d, _ in both):.4f}, peer {statistics.mean(pd for _, pd in both):.4f}")
 
 
 if __name__ == "__main__":

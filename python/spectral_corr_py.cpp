@@ -91,6 +91,8 @@ const NumberOption<int> int_options[] = {
     {"zoomout_start", [](O& o) -> int& { return o.zoomout.initial_size; }, 1, 1000},
     {"zoomout_step", [](O& o) -> int& { return o.zoomout.step; }, 1, 1000},
     {"zoomout_global", [](O& o) -> int& { return o.zoomout.global_search_size; }, 0, 1000},
+    {"verify", [](O& o) -> int& { return o.verification.max_candidates; }, 0, 20},
+    {"verify_size", [](O& o) -> int& { return o.verification.screening.final_size; }, 2, 1000},
     {"flip_free_size", [](O& o) -> int& { return o.flip_free.descriptors.size; }, 2, 200},
     {"dense_anchors", [](O& o) -> int& { return o.dense.num_anchors; }, 1, 1000},
     {"orient_neighbours", [](O& o) -> int& { return o.solve.orientation.neighbours; }, 2, 100},
@@ -107,6 +109,7 @@ const NumberOption<double> real_options[] = {
     {"c", [](O& o) -> double& { return o.affinity.c_factor; }, 0.01, 100.0},
     {"relative_tolerance", [](O& o) -> double& { return o.affinity.relative_tolerance; }, 0.0, 10.0},
     {"neighbourhood", [](O& o) -> double& { return o.affinity.neighbourhood_factor; }, 0.0, 1000.0},
+    {"verify_margin", [](O& o) -> double& { return o.verification.margin; }, 0.0, 1.0},
     {"flip_free_margin", [](O& o) -> double& { return o.flip_free.margin; }, 0.0, 1.0},
 };
 const FlagOption flag_options[] = {

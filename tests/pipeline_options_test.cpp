@@ -71,6 +71,14 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"flip_free.refinement_step", [](PipelineOptions& o) { o.flip_free.refinement_step = 5; }},
       {"flip_free.screening_global_size", [](PipelineOptions& o) { o.flip_free.screening_global_size = 0; }},
       {"flip_free.screening_max_vertices", [](PipelineOptions& o) { o.flip_free.screening_max_vertices = 100; }},
+      {"verification.max_candidates", [](PipelineOptions& o) { o.verification.max_candidates = 2; }},
+      {"verification.consistency_band", [](PipelineOptions& o) { o.verification.consistency_band = 0.8; }},
+      {"verification.margin", [](PipelineOptions& o) { o.verification.margin = 0.2; }},
+      {"verification.screening.initial_size", [](PipelineOptions& o) { o.verification.screening.initial_size = 10; }},
+      {"verification.screening.step", [](PipelineOptions& o) { o.verification.screening.step = 5; }},
+      {"verification.screening.final_size", [](PipelineOptions& o) { o.verification.screening.final_size = 60; }},
+      {"verification.screening.global_search_size",
+       [](PipelineOptions& o) { o.verification.screening.global_search_size = 0; }},
       {"proxy.max_vertices", [](PipelineOptions& o) { o.proxy.max_vertices = 0; }},
       {"proxy.vertices", [](PipelineOptions& o) { o.proxy.vertices = 3000; }},
   };
@@ -131,6 +139,13 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(flip_free.refinement_step);
   SC_COMPARE(flip_free.screening_global_size);
   SC_COMPARE(flip_free.screening_max_vertices);
+  SC_COMPARE(verification.max_candidates);
+  SC_COMPARE(verification.consistency_band);
+  SC_COMPARE(verification.margin);
+  SC_COMPARE(verification.screening.initial_size);
+  SC_COMPARE(verification.screening.step);
+  SC_COMPARE(verification.screening.final_size);
+  SC_COMPARE(verification.screening.global_search_size);
   SC_COMPARE(proxy.max_vertices);
   SC_COMPARE(proxy.vertices);
 #undef SC_COMPARE
@@ -154,7 +169,8 @@ TEST_CASE("paper_options sets exactly the paper's switches", "[pipeline_options]
                                           "hypotheses",                   "reassignment.rounds",
                                           "reassignment.orientation_rounds", "symmetry.max_self_maps",
                                           "selection.prefer_orientation_preserving", "refinement.iterations",
-                                          "zoomout.final_size", "flip_free.enabled"};
+                                          "zoomout.final_size", "flip_free.enabled",
+                                          "verification.max_candidates"};
   CHECK(differing_fields(p, d) == expected);
   CHECK(p.affinity.neighbourhood_factor == 0.0);  // global affinity: every pair interacts
   CHECK_FALSE(p.geodesic_scale);                  // sqrt(area) scale

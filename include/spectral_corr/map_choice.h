@@ -167,17 +167,16 @@ struct FlipFreeResult {
 /// from the descriptor functional map (descriptor_fmap.h) refined by ZoomOut, then choose_map
 /// between it and the pipeline's refined map; a chosen candidate is refined again, globally
 /// (FlipFreeOptions::screening_global_size).
-/// \param src_mesh, dst_mesh    the meshes the bases are over
+/// \param energy               functional_map_energy() of the two shapes with options.descriptors
+/// \param src_mesh             the mesh the source basis is over
 /// \param src_basis, dst_basis  the bases zoomout used (at least descriptors.size eigenfunctions)
 /// \param map                   #V(src mesh) the pipeline's refined map
 /// \param zoomout_options       the refinement of the candidate (the pipeline's)
 /// \throw InvalidInputError, SolverError as descriptor_functional_map
-inline FlipFreeResult flip_free_choice(const Mesh& src_mesh, const LaplaceBasis& src_basis, const Mesh& dst_mesh,
-                                       const LaplaceBasis& dst_basis, const VertexMap& map,
-                                       const FlipFreeOptions& options, const ZoomOutOptions& zoomout_options,
-                                       int threads = 1) {
-  const FunctionalMapEnergy energy =
-      functional_map_energy(src_mesh, src_basis, dst_mesh, dst_basis, options.descriptors);
+inline FlipFreeResult flip_free_choice(const FunctionalMapEnergy& energy, const Mesh& src_mesh,
+                                       const LaplaceBasis& src_basis, const LaplaceBasis& dst_basis,
+                                       const VertexMap& map, const FlipFreeOptions& options,
+                                       const ZoomOutOptions& zoomout_options, int threads = 1) {
   FlipFreeResult out;
   const Eigen::MatrixXd C = minimize_functional_map_energy(energy, &out.descriptor_solve_residual);
   VertexMap seed = point_map_from_functional_map(src_basis, dst_basis, C, src_mesh.num_vertices(), threads);
@@ -203,6 +202,16 @@ inline FlipFreeResult flip_free_choice(const Mesh& src_mesh, const LaplaceBasis&
     candidate = zoomout(src_basis, dst_basis, seed, candidate_options, threads).map;
   out.map = out.descriptor_map_chosen ? std::move(candidate) : map;
   return out;
+}
+
+/// \brief flip_free_choice() with the energy of options.descriptors built here.
+inline FlipFreeResult flip_free_choice(const Mesh& src_mesh, const LaplaceBasis& src_basis, const Mesh& dst_mesh,
+                                       const LaplaceBasis& dst_basis, const VertexMap& map,
+                                       const FlipFreeOptions& options, const ZoomOutOptions& zoomout_options,
+                                       int threads = 1) {
+  const FunctionalMapEnergy energy =
+      functional_map_energy(src_mesh, src_basis, dst_mesh, dst_basis, options.descriptors);
+  return flip_free_choice(energy, src_mesh, src_basis, dst_basis, map, options, zoomout_options, threads);
 }
 
 }  // namespace spectral_corr

@@ -33,7 +33,9 @@
 #include <spectral_corr/spectral_solve.h>
 #include <spectral_corr/symmetry.h>
 #include <spectral_corr/types.h>
+#include <spectral_corr/verification.h>
 #include <spectral_corr/zoomout.h>
+#include <optional>
 
 #include <chrono>
 #include <cmath>
@@ -67,7 +69,10 @@ struct PipelineOptions {
   SolveOptions solve;                ///< eigensolver, greedy extraction, orientation vote
   ReassignmentOptions reassignment;  ///< plain and oriented reassignment rounds
   SymmetryOptions symmetry;          ///< composition with the source's self-maps (max_self_maps 0 = off)
-  SelectionOptions selection;        ///< the final choice
+  SelectionOptions selection;        ///< the choice among the solutions
+  /// The solutions nearly as consistent as the chosen one, each extended densely and judged by
+  /// the flip-free step's criterion and descriptors (verification.h; needs zoomout on)
+  VerificationOptions verification;
   RefinementOptions refinement;
   DenseMapOptions dense;
   ZoomOutOptions zoomout;  ///< spectral refinement of the dense map (final_size 0 = off)
@@ -95,6 +100,7 @@ inline PipelineOptions paper_options(PipelineOptions base = {}) {
   base.refinement.iterations = 0;
   base.zoomout.final_size = 0;
   base.flip_free.enabled = false;
+  base.verification.max_candidates = 0;
   return base;
 }
 
@@ -102,7 +108,8 @@ inline PipelineOptions paper_options(PipelineOptions base = {}) {
 /// header): same options, same line; no thread count, no timings.
 std::string describe_options(const PipelineOptions& options);
 
-/// Per-stage wall time in seconds (proxy: decimating the larger of the two meshes, plus the lift).
+/// Per-stage wall time in seconds (assignment: solving, improving, composing, choosing and the
+/// dense verification; proxy: decimating the larger of the two meshes, plus the lift).
 struct StageTimings {
   double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, refinement = 0, dense = 0,
          spectral_refinement = 0, flip_free = 0, proxy = 0, total = 0;
@@ -134,6 +141,13 @@ struct MatchResult {
   int chosen_hypothesis = 0;       ///< index into hypotheses
   /// the flip-free step (map_choice.h) replaced the refined map by the descriptor functional map's
   bool descriptor_map_chosen = false;
+  /// The solutions the dense verification judged (verification.h), the selection's choice first;
+  /// empty when it did not run (off, or no other solution was nearly as consistent).
+  struct VerifiedSolution {
+    int hypothesis = 0;    ///< index into hypotheses
+    CandidateScore score;  ///< of its dense map after the screening ZoomOut
+  };
+  std::vector<VerifiedSolution> verified;
   StageTimings timings;
   std::vector<std::string> warnings;
 };
@@ -356,11 +370,44 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   if (choice.possibly_flipped)
     out.warnings.push_back("the most consistent solution reverses orientation and no orientation-preserving one "
                            "is close: the map may be left/right flipped");
-  out.chosen_hypothesis = static_cast<int>(choice.chosen);
+  size_t chosen = choice.chosen;
+
+  // 5b. Dense verification of the solutions nearly as consistent as the chosen one
+  // (verification.h), by the criterion of the flip-free step, whose energy it shares.
+  const bool spectral = o.zoomout.final_size > 0 && !src.basis.vertices.empty() && !dst.basis.vertices.empty();
+  std::optional<FunctionalMapEnergy> energy;
+  auto build_energy = [&] {
+    if (!energy) energy = functional_map_energy(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.descriptors);
+  };
+  if (spectral && o.verification.max_candidates > 1) {
+    std::vector<BaseAssignment> assignments;
+    for (const SpectralSolution& s : solutions) assignments.push_back(s.assignment);
+    const std::vector<size_t> verified = verification_candidates(scores(), assignments, chosen, o.verification);
+    if (verified.size() > 1) {
+      say("verifying " + std::to_string(verified.size()) + " solutions densely");
+      try {
+        build_energy();
+        std::vector<VertexMap> seeds;
+        for (size_t h : verified) {
+          const BaseAssignment& a = solutions[h].assignment;
+          const MatchedAnchors anchors =
+              matched_anchors(a.src, a.dst, S.base_vertices, S.distances, T.base_vertices, T.distances, E.scale);
+          seeds.push_back(dense_map(anchors.src_rows, anchors.dst_rows, T.radius * E.scale, o.dense, threads));
+        }
+        const Verification v = verify_maps(*energy, src.basis, dst.basis, seeds, o.verification, threads);
+        for (size_t c = 0; c < verified.size(); ++c)
+          out.verified.push_back({static_cast<int>(verified[c]), v.choice.scores[c]});
+        chosen = verified[v.chosen];
+      } catch (const std::exception& e) {  // a second opinion: the selection's choice stands
+        out.warnings.push_back(std::string("dense verification skipped: ") + e.what());
+      }
+    }
+  }
+  out.chosen_hypothesis = static_cast<int>(chosen);
   out.timings.assignment = seconds_since(t0);
 
   // 6-7. Anchor refinement, then the dense map.
-  refine_and_extend(src, dst, solutions[choice.chosen].assignment, E, o, threads, release_rows, out);
+  refine_and_extend(src, dst, solutions[chosen].assignment, E, o, threads, release_rows, out);
 
   // 8. Spectral refinement of the dense map (zoomout.h).
   if (o.zoomout.final_size > 0) {
@@ -378,7 +425,8 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
       t0 = clock::now();
       say("flip-free choice (descriptor functional map)");
       try {
-        FlipFreeResult c = flip_free_choice(src.mesh, src.basis, dst.mesh, dst.basis, out.map, o.flip_free,
+        build_energy();
+        FlipFreeResult c = flip_free_choice(*energy, src.mesh, src.basis, dst.basis, out.map, o.flip_free,
                                             o.zoomout, threads);
         out.descriptor_map_chosen = c.descriptor_map_chosen;
         out.map = std::move(c.map);

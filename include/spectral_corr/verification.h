@@ -1,0 +1,108 @@
+#pragma once
+/// \file verification.h
+/// \brief Dense verification of the assignment's best solutions: the solutions nearly as
+/// consistent as the chosen one are each extended to a dense map, refined by a short ZoomOut and
+/// judged by map_choice.h's orientation-aware criterion; the best replaces the chosen one.
+///
+/// Why: on humans the spectral assignment finds the true map g and its twins g o s for the
+/// body's near-symmetries s (the left/right mirror, the front/back mirror, their product, the
+/// half-turn about the vertical axis) with nearly the same consistency, and its selection
+/// (selection.h) cannot tell them apart: geodesics do not see front from back, and the half-turn
+/// keeps orientation, so the triple-product vote does not see it either. Measured on FAUST 5k
+/// (2026-12-17, pair tr_reg_013 -> tr_reg_019): the chosen solution (the half-turn, consistency
+/// 0.0552) and the true one (0.0543) differ by 2 % in consistency, but after ZoomOut their
+/// spectral residuals are 0.023 and 0.010. A dense map shows what sparse anchors cannot: the
+/// feet, the face and the hands fit a functional map only the right way round, and the
+/// orientation term (descriptor_fmap.h) sees a mirror.
+
+#include <spectral_corr/assignment.h>
+#include <spectral_corr/exceptions.h>
+#include <spectral_corr/laplace_basis.h>
+#include <spectral_corr/map_choice.h>
+#include <spectral_corr/spectral_solve.h>
+#include <spectral_corr/types.h>
+#include <spectral_corr/zoomout.h>
+
+#include <algorithm>
+#include <numeric>
+#include <vector>
+
+namespace spectral_corr {
+
+/// Options of verification_candidates() and verify_maps().
+struct VerificationOptions {
+  /// Solutions verified, the chosen one included (0 or 1 = off: the selection's choice stands).
+  int max_candidates = 6;
+  /// A solution is verified when its consistency is at least this fraction of the chosen one's.
+  /// The twins of the true map score within a few percent of each other (FAUST); wrong solutions
+  /// of other alignments score far lower (0.02 against 0.055 on the same pairs).
+  double consistency_band = 0.9;
+  /// A challenger replaces the chosen solution only with a residual lower by this fraction
+  /// (choose_map's margin): a near tie keeps the selection's choice. Measured (2026-12-17): at
+  /// 0.05, TOSCA 5k victoria0 -> victoria21 went wrong (a challenger 7.6 % lower, 0.33 direct
+  /// error) while FAUST tr_reg_008 -> tr_reg_058 was fixed (the true map 7.9 % lower); at 0.1
+  /// the first stays right and the second stays half-turned.
+  double margin = 0.1;
+  /// The ZoomOut each candidate is judged after (the chosen one is refined again later, from its
+  /// refined anchors): basis sizes from initial_size to final_size in steps of step. Up to 60
+  /// functions the twins were not told apart (FAUST tr_reg_008 -> tr_reg_058: residuals within
+  /// 1 %, the half-turn kept); up to 120 the true map's residual was 7 % lower and it was chosen.
+  ZoomOutOptions screening = [] {
+    ZoomOutOptions z;
+    z.initial_size = 20;
+    z.step = 10;
+    z.final_size = 120;
+    return z;
+  }();
+};
+
+/// \brief The solutions to verify: \p chosen first, then the others whose consistency is at least
+/// options.consistency_band times the chosen one's, most consistent first, skipping a solution
+/// whose assignment equals one already taken; at most options.max_candidates in all.
+inline std::vector<size_t> verification_candidates(const std::vector<SolutionScore>& scores,
+                                                   const std::vector<BaseAssignment>& assignments, size_t chosen,
+                                                   const VerificationOptions& options) {
+  if (chosen >= scores.size() || scores.size() != assignments.size())
+    throw InvalidInputError("verification_candidates: chosen index or assignment count does not match the scores");
+  std::vector<size_t> out = {chosen};
+  if (options.max_candidates <= 1) return out;
+  std::vector<size_t> order(scores.size());
+  std::iota(order.begin(), order.end(), size_t(0));
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return scores[a].consistency > scores[b].consistency; });
+  const double floor = options.consistency_band * scores[chosen].consistency;
+  auto same = [&](size_t a, size_t b) {
+    return assignments[a].src == assignments[b].src && assignments[a].dst == assignments[b].dst;
+  };
+  for (size_t h : order) {
+    if (static_cast<int>(out.size()) >= options.max_candidates) break;
+    if (scores[h].consistency < floor || assignments[h].size() == 0) continue;
+    if (std::none_of(out.begin(), out.end(), [&](size_t t) { return t == h || same(t, h); })) out.push_back(h);
+  }
+  return out;
+}
+
+/// Result of verify_maps.
+struct Verification {
+  size_t chosen = 0;   ///< index into the seed maps (0: the selection's choice stands)
+  MapChoice choice;    ///< the scores of the screened maps
+};
+
+/// \brief Refine each seed map by options.screening's ZoomOut, then choose_map among the refined
+/// maps (seed 0, the selection's choice, is the incumbent).
+/// \param energy  with orientation operators (map_choice.h), over \p src and \p dst
+/// \param seeds   #V(src mesh) dense maps, one per candidate
+/// \throw InvalidInputError for no seeds or a seed without a matched basis vertex
+inline Verification verify_maps(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
+                                const std::vector<VertexMap>& seeds, const VerificationOptions& options,
+                                int threads = 1) {
+  if (seeds.empty()) throw InvalidInputError("verify_maps: no seed map");
+  std::vector<VertexMap> screened;
+  for (const VertexMap& seed : seeds) screened.push_back(zoomout(src, dst, seed, options.screening, threads).map);
+  Verification out;
+  out.choice = choose_map(energy, src, dst, screened, options.margin);
+  out.chosen = out.choice.chosen;
+  return out;
+}
+
+}  // namespace spectral_corr

@@ -1,0 +1,94 @@
+// Dense verification of the assignment's best solutions (verification.h): which solutions are
+// verified (known answers), and that a verified candidate replaces the selection's choice only when
+// it preserves orientation where the choice does not, or fits a functional map clearly better.
+#include <spectral_corr/mesh_checks.h>
+#include <spectral_corr/procedural_meshes.h>
+#include <spectral_corr/verification.h>
+
+#include <catch2/catch.hpp>
+
+#include "spectral_test_shapes.h"
+
+using namespace spectral_corr;
+using namespace sc_test;  // the shared shapes and errors (spectral_test_shapes.h)
+
+namespace {
+SolutionScore scored(double consistency) {
+  SolutionScore s;
+  s.consistency = consistency;
+  return s;
+}
+BaseAssignment assignment(std::vector<int> src, std::vector<int> dst) {
+  BaseAssignment a;
+  a.src = std::move(src);
+  a.dst = std::move(dst);
+  return a;
+}
+}  // namespace
+
+TEST_CASE("verification_candidates: the chosen solution first, then those within the band, distinct, at most the count") {
+  const std::vector<SolutionScore> scores = {scored(0.050), scored(0.056), scored(0.030), scored(0.054),
+                                             scored(0.055), scored(0.052)};
+  const std::vector<BaseAssignment> a = {assignment({0, 1}, {0, 1}), assignment({0, 1}, {1, 0}),
+                                         assignment({0, 1}, {1, 1}), assignment({0, 1}, {0, 0}),
+                                         assignment({0, 1}, {1, 0}),  // equals solution 1
+                                         assignment({0, 1}, {2, 3})};
+  VerificationOptions o;
+  o.consistency_band = 0.9;  // of the chosen one's 0.054: at least 0.0486
+  o.max_candidates = 6;
+  // chosen 3; then by consistency 1 (0.056), 4 (0.055, same as 1: skipped), 5 (0.052), 0 (0.050); 2 is out
+  CHECK(verification_candidates(scores, a, 3, o) == std::vector<size_t>{3, 1, 5, 0});
+  o.max_candidates = 2;
+  CHECK(verification_candidates(scores, a, 3, o) == std::vector<size_t>{3, 1});
+  o.max_candidates = 1;
+  CHECK(verification_candidates(scores, a, 3, o) == std::vector<size_t>{3});
+  o.max_candidates = 6;
+  o.consistency_band = 1.02;  // nothing but solutions above the chosen one's consistency
+  CHECK(verification_candidates(scores, a, 3, o) == std::vector<size_t>{3, 1});
+  CHECK_THROWS_AS(verification_candidates(scores, a, 6, o), InvalidInputError);
+}
+
+TEST_CASE("verify_maps: a mirrored choice of a symmetric shape gives way to the orientation-preserving candidate") {
+  const Mesh m = symmetric_creature(3);
+  const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(0.9, Eigen::Vector3d(0, 1, 1).normalized()).toRotationMatrix(),
+                                           Eigen::Vector3d(1, 0, 0));
+  const LaplaceBasis bm = basis_of(m, 60), br = basis_of(r, 60);
+  DescriptorMapOptions d;
+  d.size = 20;
+  const FunctionalMapEnergy energy = functional_map_energy(m, bm, r, br, d);
+  VerificationOptions o;
+  o.screening.final_size = 40;
+  const VertexMap id = identity(m.num_vertices()), mirror = mirror_vertices(m);
+  const Verification v = verify_maps(energy, bm, br, {mirror, id}, o);
+  INFO("orientation ratios " << v.choice.scores[0].orientation_ratio << ", " << v.choice.scores[1].orientation_ratio);
+  CHECK(v.chosen == 1);
+  CHECK(v.choice.scores[0].orientation_ratio > 1.0);
+  CHECK(v.choice.scores[1].orientation_ratio < 1.0);
+  CHECK(verify_maps(energy, bm, br, {id, mirror}, o).chosen == 0);
+}
+
+TEST_CASE("verify_maps: a folded choice gives way to the truth, and a tie keeps the choice") {
+  // a bilaterally symmetric shape against a rotated copy, the truth the identity; the choice folds
+  // the shape onto one half (the vertices with x > 0 go to their mirror images), which no
+  // functional map in the short ZoomOut's bases can fit
+  const Mesh m = symmetric_creature(3);
+  const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 0, 1).normalized()).toRotationMatrix(),
+                                           Eigen::Vector3d(0, 2, 0));
+  const LaplaceBasis bm = basis_of(m, 60), br = basis_of(r, 60);
+  DescriptorMapOptions d;
+  d.size = 20;
+  const FunctionalMapEnergy energy = functional_map_energy(m, bm, r, br, d);
+  VerificationOptions o;
+  o.screening.final_size = 40;
+  const VertexMap id = identity(m.num_vertices()), mirror = mirror_vertices(m);
+  VertexMap folded = id;
+  for (Eigen::Index v = 0; v < folded.size(); ++v)
+    if (m.V(v, 0) > 0) folded(v) = mirror(v);
+  const Verification v = verify_maps(energy, bm, br, {folded, id}, o);
+  INFO("residuals " << v.choice.scores[0].residual << ", " << v.choice.scores[1].residual << "; orientation ratios "
+                    << v.choice.scores[0].orientation_ratio << ", " << v.choice.scores[1].orientation_ratio);
+  CHECK(v.chosen == 1);
+  CHECK(verify_maps(energy, bm, br, {id, folded}, o).chosen == 0);
+  CHECK(verify_maps(energy, bm, br, {id, id}, o).chosen == 0);
+  CHECK_THROWS_AS(verify_maps(energy, bm, br, {}, o), InvalidInputError);
+}
