@@ -48,47 +48,53 @@ TEST_CASE("verification_candidates: the chosen solution first, then those within
   CHECK_THROWS_AS(verification_candidates(scores, a, 6, o), InvalidInputError);
 }
 
+namespace {
+/// The symmetric creature against a rigidly moved copy (the truth: the identity), with both
+/// shapes' bases, the flip-free energy and the identity and mirror maps.
+struct MovedCreature {
+  Mesh m, r;
+  LaplaceBasis bm, br;
+  FunctionalMapEnergy energy;
+  VertexMap id, mirror;
+  VerificationOptions options;
+  MovedCreature(double angle, const Eigen::Vector3d& axis, const Eigen::Vector3d& shift)
+      : m(symmetric_creature(3)),
+        r(procedural::rigidly_moved(m, Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix(), shift)),
+        bm(basis_of(m, 60)),
+        br(basis_of(r, 60)),
+        id(identity(m.num_vertices())),
+        mirror(mirror_vertices(m)) {
+    DescriptorMapOptions d;
+    d.size = 20;
+    energy = functional_map_energy(m, bm, r, br, d);
+    options.screening.final_size = 40;
+  }
+  Verification verify(const std::vector<VertexMap>& seeds) const { return verify_maps(energy, bm, br, seeds, options); }
+};
+}  // namespace
+
 TEST_CASE("verify_maps: a mirrored choice of a symmetric shape gives way to the orientation-preserving candidate") {
-  const Mesh m = symmetric_creature(3);
-  const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(0.9, Eigen::Vector3d(0, 1, 1).normalized()).toRotationMatrix(),
-                                           Eigen::Vector3d(1, 0, 0));
-  const LaplaceBasis bm = basis_of(m, 60), br = basis_of(r, 60);
-  DescriptorMapOptions d;
-  d.size = 20;
-  const FunctionalMapEnergy energy = functional_map_energy(m, bm, r, br, d);
-  VerificationOptions o;
-  o.screening.final_size = 40;
-  const VertexMap id = identity(m.num_vertices()), mirror = mirror_vertices(m);
-  const Verification v = verify_maps(energy, bm, br, {mirror, id}, o);
+  const MovedCreature c(0.9, Eigen::Vector3d(0, 1, 1), Eigen::Vector3d(1, 0, 0));
+  const Verification v = c.verify({c.mirror, c.id});
   INFO("orientation ratios " << v.choice.scores[0].orientation_ratio << ", " << v.choice.scores[1].orientation_ratio);
   CHECK(v.chosen == 1);
   CHECK(v.choice.scores[0].orientation_ratio > 1.0);
   CHECK(v.choice.scores[1].orientation_ratio < 1.0);
-  CHECK(verify_maps(energy, bm, br, {id, mirror}, o).chosen == 0);
+  CHECK(c.verify({c.id, c.mirror}).chosen == 0);
 }
 
 TEST_CASE("verify_maps: a folded choice gives way to the truth, and a tie keeps the choice") {
-  // a bilaterally symmetric shape against a rotated copy, the truth the identity; the choice folds
-  // the shape onto one half (the vertices with x > 0 go to their mirror images), which no
-  // functional map in the short ZoomOut's bases can fit
-  const Mesh m = symmetric_creature(3);
-  const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 0, 1).normalized()).toRotationMatrix(),
-                                           Eigen::Vector3d(0, 2, 0));
-  const LaplaceBasis bm = basis_of(m, 60), br = basis_of(r, 60);
-  DescriptorMapOptions d;
-  d.size = 20;
-  const FunctionalMapEnergy energy = functional_map_energy(m, bm, r, br, d);
-  VerificationOptions o;
-  o.screening.final_size = 40;
-  const VertexMap id = identity(m.num_vertices()), mirror = mirror_vertices(m);
-  VertexMap folded = id;
+  // the choice folds the shape onto one half (the vertices with x > 0 go to their mirror
+  // images), which no functional map in the short ZoomOut's bases can fit
+  const MovedCreature c(0.4, Eigen::Vector3d(1, 0, 1), Eigen::Vector3d(0, 2, 0));
+  VertexMap folded = c.id;
   for (Eigen::Index v = 0; v < folded.size(); ++v)
-    if (m.V(v, 0) > 0) folded(v) = mirror(v);
-  const Verification v = verify_maps(energy, bm, br, {folded, id}, o);
+    if (c.m.V(v, 0) > 0) folded(v) = c.mirror(v);
+  const Verification v = c.verify({folded, c.id});
   INFO("residuals " << v.choice.scores[0].residual << ", " << v.choice.scores[1].residual << "; orientation ratios "
                     << v.choice.scores[0].orientation_ratio << ", " << v.choice.scores[1].orientation_ratio);
   CHECK(v.chosen == 1);
-  CHECK(verify_maps(energy, bm, br, {id, folded}, o).chosen == 0);
-  CHECK(verify_maps(energy, bm, br, {id, id}, o).chosen == 0);
-  CHECK_THROWS_AS(verify_maps(energy, bm, br, {}, o), InvalidInputError);
+  CHECK(c.verify({c.id, folded}).chosen == 0);
+  CHECK(c.verify({c.id, c.id}).chosen == 0);
+  CHECK_THROWS_AS(c.verify({}), InvalidInputError);
 }
