@@ -5,6 +5,7 @@
 #include <spectral_corr/map_choice.h>
 #include <spectral_corr/mesh_checks.h>
 #include <spectral_corr/procedural_meshes.h>
+#include <spectral_corr/sampling.h>
 
 #include <catch2/catch.hpp>
 
@@ -73,4 +74,48 @@ TEST_CASE("flip_free_choice: a mirrored map of a symmetric shape is replaced by 
   // a correct incumbent is kept
   const FlipFreeResult kept = flip_free_choice(m, bm, r, br, id, options, zoomout, 1);
   CHECK(kept.map == id);
+}
+
+TEST_CASE("descriptor_candidate: the pipeline's map is read only outside the source basis") {
+  // The pipeline computes the candidate alongside its spectral refinement, from the dense map
+  // instead of the refined one: right only because the two differ on basis vertices alone.
+  // A creature plus a small sphere far away; the bases cover the creature (its largest component).
+  const Mesh creature = symmetric_creature(3), sphere = procedural::icosphere(1);
+  Mesh m;
+  m.V.resize(creature.V.rows() + sphere.V.rows(), 3);
+  m.V << creature.V, (sphere.V * 0.2).rowwise() + Eigen::RowVector3d(10, 0, 0);
+  m.F.resize(creature.F.rows() + sphere.F.rows(), 3);
+  m.F << creature.F, (sphere.F.array() + static_cast<int>(creature.V.rows())).matrix();
+  const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(0.7, Eigen::Vector3d(0, 0, 1)).toRotationMatrix(),
+                                           Eigen::Vector3d(1, 2, 0));
+  LaplaceBasisOptions basis_options;
+  basis_options.size = 60;
+  const LaplaceBasis bm = laplace_basis(cotan_laplacian(m, largest_component(m).mask), basis_options),
+                     br = laplace_basis(cotan_laplacian(r, largest_component(r).mask), basis_options);
+  REQUIRE(static_cast<Eigen::Index>(bm.vertices.size()) == creature.V.rows());
+  FlipFreeOptions options;
+  options.descriptors.size = 20;
+  options.descriptors.descriptors.basis_size = 0;
+  ZoomOutOptions zoomout;
+  zoomout.initial_size = 10;
+  zoomout.final_size = 60;
+  const FunctionalMapEnergy energy = functional_map_energy(m, bm, r, br, options.descriptors);
+  const VertexMap id = identity(m.num_vertices());
+  VertexMap other = id;  // differs from id on every vertex
+  for (Eigen::Index v = 0; v < other.size(); ++v) other(v) = static_cast<int>((v + 1) % other.size());
+  const DescriptorCandidate a = descriptor_candidate(energy, m, bm, br, id, options, zoomout, 1);
+  const DescriptorCandidate b = descriptor_candidate(energy, m, bm, br, other, options, zoomout, 2);
+  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
+    const bool in_basis = v < creature.V.rows();
+    INFO("vertex " << v);
+    CHECK(a.screened(v) == (in_basis ? b.screened(v) : id(v)));
+    if (!in_basis) CHECK(b.screened(v) == other(v));
+  }
+  // the creature's part is the truth (up to the mirror, which the orientation term rules out)
+  CHECK(mean_error(r, a.screened, id) < 0.05);
+  // and the split step chooses as the one-call step does
+  const FlipFreeResult split = choose_flip_free(energy, bm, br, id, a, options, zoomout, 1);
+  const FlipFreeResult whole = flip_free_choice(energy, m, bm, br, id, options, zoomout, 1);
+  CHECK(split.descriptor_map_chosen == whole.descriptor_map_chosen);
+  CHECK(split.map == whole.map);
 }

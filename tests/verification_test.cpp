@@ -69,7 +69,9 @@ struct MovedCreature {
     energy = functional_map_energy(m, bm, r, br, d);
     options.screening.final_size = 40;
   }
-  Verification verify(const std::vector<VertexMap>& seeds) const { return verify_maps(energy, bm, br, seeds, options); }
+  Verification verify(const std::vector<VertexMap>& seeds, int threads = 1) const {
+    return verify_maps(energy, bm, br, seeds, options, threads);
+  }
 };
 }  // namespace
 
@@ -97,4 +99,20 @@ TEST_CASE("verify_maps: a folded choice gives way to the truth, and a tie keeps 
   CHECK(c.verify({c.id, folded}).chosen == 0);
   CHECK(c.verify({c.id, c.id}).chosen == 0);
   CHECK_THROWS_AS(c.verify({}), InvalidInputError);
+}
+
+TEST_CASE("verify_maps: the seeds screened side by side give the same choice and scores as one after another") {
+  const MovedCreature c(0.4, Eigen::Vector3d(1, 0, 1), Eigen::Vector3d(0, 2, 0));
+  VertexMap folded = c.id;
+  for (Eigen::Index v = 0; v < folded.size(); ++v)
+    if (c.m.V(v, 0) > 0) folded(v) = c.mirror(v);
+  const std::vector<VertexMap> seeds = {folded, c.mirror, c.id};  // three seeds on two threads: one waits
+  const Verification one = c.verify(seeds, 1), two = c.verify(seeds, 2);
+  CHECK(one.chosen == 2);
+  CHECK(two.chosen == one.chosen);
+  REQUIRE(two.choice.scores.size() == 3);
+  for (size_t i = 0; i < 3; ++i) {
+    CHECK(two.choice.scores[i].residual == one.choice.scores[i].residual);
+    CHECK(two.choice.scores[i].orientation_ratio == one.choice.scores[i].orientation_ratio);
+  }
 }

@@ -163,10 +163,89 @@ struct FlipFreeResult {
   double descriptor_solve_residual = 0;  ///< of the least-squares functional map
 };
 
+namespace detail {
+/// The ZoomOut of the flip-free candidate: the pipeline's, from the functional map's own size,
+/// in steps of options.refinement_step, with global searches throughout (\p screening false) or
+/// up to options.screening_global_size (\p screening, at most options.screening_max_vertices).
+inline ZoomOutOptions candidate_zoomout(const FunctionalMapEnergy& energy, const LaplaceBasis& src_basis,
+                                        const FlipFreeOptions& options, const ZoomOutOptions& zoomout_options,
+                                        bool screening) {
+  // The descriptor map is a global guess, not a map to sharpen: its refinement searches every
+  // target vertex well beyond the pipeline's 30 functions (with the local search beyond 30,
+  // TOSCA michael0 -> michael1 stayed flipped: 0.52 direct vs 0.016). It starts at the functional
+  // map's own size, as pyFM's ZoomOut does: refitting at 20 functions first discards part of
+  // what the 30 by 30 map knows (michael0 -> michael1: 0.0157 from 20, 0.0091 from 30; the 48
+  // TOSCA pairs 0.0189 -> 0.0187, the 20 FAUST pairs 0.0442 -> 0.0443).
+  ZoomOutOptions out = zoomout_options;
+  out.global_search_size = 0;
+  out.initial_size = std::max(zoomout_options.initial_size, energy.k);
+  out.step = std::max(1, options.refinement_step);
+  const bool screen = static_cast<Eigen::Index>(src_basis.vertices.size()) <= options.screening_max_vertices;
+  if (screening && screen) out.global_search_size = std::max(0, options.screening_global_size);
+  return out;
+}
+}  // namespace detail
+
+/// The flip-free step's challenger before the choice (descriptor_candidate).
+struct DescriptorCandidate {
+  VertexMap seed;      ///< the descriptor functional map's point map (the ZoomOut seed)
+  VertexMap screened;  ///< that seed after the screening ZoomOut: the map judged
+  bool screened_locally = false;  ///< the screening searched locally: a chosen candidate is refined again
+  double solve_residual = 0;      ///< of the least-squares functional map
+};
+
+/// \brief The flip-free step's candidate: the descriptor functional map (descriptor_fmap.h), its
+/// point map and the screening ZoomOut. It needs neither the pipeline's map nor its anchors, so
+/// the pipeline computes it alongside its own spectral refinement.
+/// \param energy           functional_map_energy() of the two shapes with options.descriptors
+/// \param src_mesh         the mesh the source basis is over
+/// \param outside_basis    #V(src mesh) images of the source vertices outside the source basis
+///                         (which no functional map reaches): the pipeline's dense map
+/// \param zoomout_options  the refinement of the candidate (the pipeline's)
+/// \throw InvalidInputError, SolverError as descriptor_functional_map
+inline DescriptorCandidate descriptor_candidate(const FunctionalMapEnergy& energy, const Mesh& src_mesh,
+                                                const LaplaceBasis& src_basis, const LaplaceBasis& dst_basis,
+                                                const VertexMap& outside_basis, const FlipFreeOptions& options,
+                                                const ZoomOutOptions& zoomout_options, int threads = 1) {
+  DescriptorCandidate out;
+  const Eigen::MatrixXd C = minimize_functional_map_energy(energy, &out.solve_residual);
+  out.seed = point_map_from_functional_map(src_basis, dst_basis, C, src_mesh.num_vertices(), threads);
+  for (Eigen::Index v = 0; v < out.seed.size(); ++v)
+    if (out.seed(v) < 0 && v < outside_basis.size()) out.seed(v) = outside_basis(v);
+  const ZoomOutOptions screening = detail::candidate_zoomout(energy, src_basis, options, zoomout_options, true);
+  out.screened_locally = screening.global_search_size > 0;
+  out.screened = zoomout(src_basis, dst_basis, out.seed, screening, threads).map;
+  return out;
+}
+
+/// \brief The flip-free choice between the pipeline's refined \p map and \p candidate
+/// (descriptor_candidate() with the same options): choose_map, and a chosen candidate screened
+/// locally is refined again with global searches throughout.
+/// \param map  #V(src mesh) the pipeline's refined map (outside the source basis the same images
+///             as the candidate's outside_basis: ZoomOut does not move them)
+inline FlipFreeResult choose_flip_free(const FunctionalMapEnergy& energy, const LaplaceBasis& src_basis,
+                                       const LaplaceBasis& dst_basis, const VertexMap& map,
+                                       DescriptorCandidate candidate, const FlipFreeOptions& options,
+                                       const ZoomOutOptions& zoomout_options, int threads = 1) {
+  FlipFreeResult out;
+  out.descriptor_solve_residual = candidate.solve_residual;
+  out.choice = choose_map(energy, src_basis, dst_basis, {map, candidate.screened}, options.margin);
+  out.descriptor_map_chosen = out.choice.chosen == 1;
+  if (!out.descriptor_map_chosen) {
+    out.map = map;
+  } else if (candidate.screened_locally) {
+    const ZoomOutOptions full = detail::candidate_zoomout(energy, src_basis, options, zoomout_options, false);
+    out.map = zoomout(src_basis, dst_basis, candidate.seed, full, threads).map;
+  } else {
+    out.map = std::move(candidate.screened);
+  }
+  return out;
+}
+
 /// \brief The flip-free step after the spectral refinement: a second, independent candidate map
 /// from the descriptor functional map (descriptor_fmap.h) refined by ZoomOut, then choose_map
 /// between it and the pipeline's refined map; a chosen candidate is refined again, globally
-/// (FlipFreeOptions::screening_global_size).
+/// (FlipFreeOptions::screening_global_size). descriptor_candidate() then choose_flip_free().
 /// \param energy               functional_map_energy() of the two shapes with options.descriptors
 /// \param src_mesh             the mesh the source basis is over
 /// \param src_basis, dst_basis  the bases zoomout used (at least descriptors.size eigenfunctions)
@@ -177,31 +256,10 @@ inline FlipFreeResult flip_free_choice(const FunctionalMapEnergy& energy, const 
                                        const LaplaceBasis& src_basis, const LaplaceBasis& dst_basis,
                                        const VertexMap& map, const FlipFreeOptions& options,
                                        const ZoomOutOptions& zoomout_options, int threads = 1) {
-  FlipFreeResult out;
-  const Eigen::MatrixXd C = minimize_functional_map_energy(energy, &out.descriptor_solve_residual);
-  VertexMap seed = point_map_from_functional_map(src_basis, dst_basis, C, src_mesh.num_vertices(), threads);
-  for (Eigen::Index v = 0; v < seed.size(); ++v)
-    if (seed(v) < 0 && v < map.size()) seed(v) = map(v);  // outside the basis: the pipeline's image
-  // The descriptor map is a global guess, not a map to sharpen: its refinement searches every
-  // target vertex well beyond the pipeline's 30 functions (with the local search beyond 30,
-  // TOSCA michael0 -> michael1 stayed flipped: 0.52 direct vs 0.016). It starts at the functional
-  // map's own size, as pyFM's ZoomOut does: refitting at 20 functions first discards part of
-  // what the 30 by 30 map knows (michael0 -> michael1: 0.0157 from 20, 0.0091 from 30; the 48
-  // TOSCA pairs 0.0189 -> 0.0187, the 20 FAUST pairs 0.0442 -> 0.0443).
-  ZoomOutOptions candidate_options = zoomout_options;
-  candidate_options.global_search_size = 0;
-  candidate_options.initial_size = std::max(zoomout_options.initial_size, energy.k);
-  candidate_options.step = std::max(1, options.refinement_step);
-  ZoomOutOptions screening_options = candidate_options;
-  const bool screen = static_cast<Eigen::Index>(src_basis.vertices.size()) <= options.screening_max_vertices;
-  screening_options.global_search_size = screen ? std::max(0, options.screening_global_size) : 0;
-  VertexMap candidate = zoomout(src_basis, dst_basis, seed, screening_options, threads).map;
-  out.choice = choose_map(energy, src_basis, dst_basis, {map, candidate}, options.margin);
-  out.descriptor_map_chosen = out.choice.chosen == 1;
-  if (out.descriptor_map_chosen && screening_options.global_search_size > 0)
-    candidate = zoomout(src_basis, dst_basis, seed, candidate_options, threads).map;
-  out.map = out.descriptor_map_chosen ? std::move(candidate) : map;
-  return out;
+  return choose_flip_free(energy, src_basis, dst_basis, map,
+                          descriptor_candidate(energy, src_mesh, src_basis, dst_basis, map, options, zoomout_options,
+                                               threads),
+                          options, zoomout_options, threads);
 }
 
 /// \brief flip_free_choice() with the energy of options.descriptors built here.

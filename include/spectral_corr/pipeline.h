@@ -109,7 +109,9 @@ inline PipelineOptions paper_options(PipelineOptions base = {}) {
 std::string describe_options(const PipelineOptions& options);
 
 /// Per-stage wall time in seconds (assignment: solving, improving, composing, choosing and the
-/// dense verification; proxy: decimating the larger of the two meshes, plus the lift).
+/// dense verification; flip_free: the descriptor candidate, computed alongside the spectral
+/// refinement on two or more threads (so the two overlap), plus the choice; proxy: decimating
+/// the larger of the two meshes, plus the lift).
 struct StageTimings {
   double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, refinement = 0, dense = 0,
          spectral_refinement = 0, flip_free = 0, proxy = 0, total = 0;
@@ -409,31 +411,54 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   // 6-7. Anchor refinement, then the dense map.
   refine_and_extend(src, dst, solutions[chosen].assignment, E, o, threads, release_rows, out);
 
-  // 8. Spectral refinement of the dense map (zoomout.h).
+  // 8. Spectral refinement of the dense map (zoomout.h), and alongside it the flip-free step's
+  // descriptor candidate, which needs neither (side by side on two or more threads: each ZoomOut
+  // runs its fits on one core).
   if (o.zoomout.final_size > 0) {
-    t0 = clock::now();
+    const int threads_each = std::max(1, threads / 2);
+    std::optional<DescriptorCandidate> candidate;
+    std::string candidate_error;
+    double candidate_seconds = 0;
+    ZoomOutResult refined;
     if (o.progress) o.progress("spectral refinement (ZoomOut)");
-    ZoomOutResult refined = spectral_refinement(src, dst, out.map, o, threads);
+    parallel_invoke(
+        threads > 1 && o.flip_free.enabled,
+        [&] {
+          const auto t = clock::now();
+          refined = spectral_refinement(src, dst, out.map, o, o.flip_free.enabled ? threads_each : threads);
+          out.timings.spectral_refinement = seconds_since(t);
+        },
+        [&] {
+          if (!o.flip_free.enabled) return;
+          const auto t = clock::now();
+          try {  // an optional second opinion: on failure the refined map stands
+            build_energy();
+            candidate = descriptor_candidate(*energy, src.mesh, src.basis, dst.basis, out.map, o.flip_free,
+                                             o.zoomout, threads > 1 ? threads_each : threads);
+          } catch (const std::exception& e) {
+            candidate_error = e.what();
+          }
+          candidate_seconds = seconds_since(t);
+        });
     if (refined.rejected)
       out.warnings.push_back("spectral refinement rejected: its map fits a functional map worse (residual " +
                              std::to_string(refined.residual) + ") than the dense map (" +
                              std::to_string(refined.seed_residual) + "); the dense map is kept");
     out.map = std::move(refined.map);
-    out.timings.spectral_refinement = seconds_since(t0);
-    // 9. The flip-free choice: a descriptor functional-map candidate against the refined map.
+    // 9. The flip-free choice between the refined map and the descriptor candidate (map_choice.h).
     if (o.flip_free.enabled) {
       t0 = clock::now();
       say("flip-free choice (descriptor functional map)");
       try {
-        build_energy();
-        FlipFreeResult c = flip_free_choice(*energy, src.mesh, src.basis, dst.basis, out.map, o.flip_free,
-                                            o.zoomout, threads);
+        if (!candidate) throw SolverError(candidate_error);
+        FlipFreeResult c = choose_flip_free(*energy, src.basis, dst.basis, out.map, std::move(*candidate),
+                                            o.flip_free, o.zoomout, threads);
         out.descriptor_map_chosen = c.descriptor_map_chosen;
         out.map = std::move(c.map);
       } catch (const std::exception& e) {  // an optional second opinion: the refined map stands
         out.warnings.push_back(std::string("flip-free choice skipped: ") + e.what());
       }
-      out.timings.flip_free = seconds_since(t0);
+      out.timings.flip_free = candidate_seconds + seconds_since(t0);
     }
   }
   // 10. A map of proxies: lifted to the given meshes (proxy.h).

@@ -133,9 +133,13 @@ inline MatchedAnchors matched_anchors(const std::vector<int>& src_base, const st
   for (int k = 0; k < m; ++k) {
     a.src_vertex[k] = src_base_vertices[src_base[k]];
     a.dst_vertex[k] = dst_base_vertices[dst_base[k]];
-    a.src_rows.row(k) = src_base_rows.row(src_base[k]);
-    a.dst_rows.row(k) = dst_base_rows.row(dst_base[k]) * scale;
   }
+  // column by column: the rows of these column-major matrices are strided, and gathering them row
+  // by row touched a new cache line per entry (a tenth of a second per call at 400 by 5k)
+  for (Eigen::Index c = 0; c < src_base_rows.cols(); ++c)
+    for (int k = 0; k < m; ++k) a.src_rows(k, c) = src_base_rows(src_base[k], c);
+  for (Eigen::Index c = 0; c < dst_base_rows.cols(); ++c)
+    for (int k = 0; k < m; ++k) a.dst_rows(k, c) = dst_base_rows(dst_base[k], c) * scale;
   return a;
 }
 

@@ -16,6 +16,7 @@
 /// orientation term (descriptor_fmap.h) sees a mirror.
 
 #include <spectral_corr/assignment.h>
+#include <spectral_corr/core/parallel.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/laplace_basis.h>
 #include <spectral_corr/map_choice.h>
@@ -97,8 +98,15 @@ inline Verification verify_maps(const FunctionalMapEnergy& energy, const Laplace
                                 const std::vector<VertexMap>& seeds, const VerificationOptions& options,
                                 int threads = 1) {
   if (seeds.empty()) throw InvalidInputError("verify_maps: no seed map");
-  std::vector<VertexMap> screened;
-  for (const VertexMap& seed : seeds) screened.push_back(zoomout(src, dst, seed, options.screening, threads).map);
+  // One ZoomOut per thread rather than each on every thread: its fits and basis products run on
+  // one core, only its nearest-neighbour searches on several (zoomout's result does not depend
+  // on its thread count, so neither does this one's).
+  const int workers = std::min(resolve_threads(threads), static_cast<int>(seeds.size()));
+  const int threads_each = std::max(1, resolve_threads(threads) / workers);
+  std::vector<VertexMap> screened(seeds.size());
+  parallel_for_each(static_cast<int>(seeds.size()), workers, [&](int i) {
+    screened[i] = zoomout(src, dst, seeds[i], options.screening, threads_each).map;
+  });
   Verification out;
   out.choice = choose_map(energy, src, dst, screened, options.margin);
   out.chosen = out.choice.chosen;
