@@ -105,6 +105,10 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
   app.add_option("--flip-free-margin", o.flip_free.margin,
                  "relative residual gain the descriptor candidate needs to replace the refined map")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  app.add_option("--flip-free-curvature", o.flip_free.curvature_margin,
+                 "relative curvature-error gain with which an orientation-preserving descriptor candidate also "
+                 "replaces the refined map (0 = off)")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   app.add_option("--dense-anchors", o.dense.num_anchors, "nearest anchors in each vertex's geodesic signature")
       ->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--orient-neighbours", o.solve.orientation.neighbours, "anchors forming triangles in the orientation vote")

@@ -77,6 +77,13 @@ std::string verbose_report(const sc::MatchResult& r) {
     s << "  verified hypothesis " << v.hypothesis + 1 << (v.hypothesis == r.chosen_hypothesis ? " (chosen)" : "")
       << ": dense residual " << fixed(v.score.residual, 5) << ", orientation ratio "
       << fixed(v.score.orientation_ratio, 3) << (v.score.orientation_ratio > 1 ? " (reverses)" : "") << "\n";
+  if (r.flip_free_curvature_errors.size() == 2)
+    s << "  flip-free choice: curvature error of the refined map " << fixed(r.flip_free_curvature_errors[0], 4)
+      << ", of the descriptor candidate " << fixed(r.flip_free_curvature_errors[1], 4) << "; "
+      << (r.descriptor_map_chosen ? (r.descriptor_map_chosen_by_curvature ? "candidate chosen by its curvature"
+                                                                           : "candidate chosen by its residual")
+                                  : "refined map kept")
+      << "\n";
   const auto& t = r.timings;
   s << "time (s): geodesic setup " << fixed(t.geodesic_setup) << ", sampling " << fixed(t.sampling) << ", MDS+align "
     << fixed(t.embedding) << ", assignment " << fixed(t.assignment) << ", refinement " << fixed(t.refinement)

@@ -111,6 +111,7 @@ const NumberOption<double> real_options[] = {
     {"neighbourhood", [](O& o) -> double& { return o.affinity.neighbourhood_factor; }, 0.0, 1000.0},
     {"verify_margin", [](O& o) -> double& { return o.verification.margin; }, 0.0, 1.0},
     {"flip_free_margin", [](O& o) -> double& { return o.flip_free.margin; }, 0.0, 1.0},
+    {"flip_free_curvature", [](O& o) -> double& { return o.flip_free.curvature_margin; }, 0.0, 1.0},
 };
 const FlagOption flag_options[] = {
     {"area_scale", [](O& o) -> bool& { return o.geodesic_scale; }, false},

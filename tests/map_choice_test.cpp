@@ -119,3 +119,83 @@ TEST_CASE("descriptor_candidate: the pipeline's map is read only outside the sou
   CHECK(split.descriptor_map_chosen == whole.descriptor_map_chosen);
   CHECK(split.map == whole.map);
 }
+
+namespace {
+// every vertex to the vertex nearest its position turned half around the vertical axis
+VertexMap half_turned(const Mesh& m) {
+  const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  VertexMap turned(m.num_vertices());
+  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
+    Eigen::Index nearest = 0;
+    (m.V.rowwise() - (half_turn * m.V.row(v).transpose()).transpose()).rowwise().squaredNorm().minCoeff(&nearest);
+    turned(v) = static_cast<int>(nearest);
+  }
+  return turned;
+}
+}  // namespace
+
+TEST_CASE("choose_flip_free: an orientation-preserving candidate that bends like the source wins by its curvature") {
+  // The incumbent is the creature's half-turn about the vertical axis (orientation-preserving,
+  // head and tail swapped); the candidate is the truth. The residual rule is switched off (a
+  // margin of 1 asks for a negative residual), so only the curvature can decide.
+  const Mesh m = procedural::creature(3, 0.3, -0.2, 0.4);
+  const LaplaceBasis b = basis_of(m, 40);
+  const VertexMap id = identity(m.num_vertices()), turned = half_turned(m);
+  FlipFreeOptions options;
+  options.margin = 1.0;
+  options.descriptors.size = 20;
+  options.descriptors.descriptors.basis_size = 0;
+  options.curvature_residual_ratio = 1e9;
+  const FunctionalMapEnergy energy = functional_map_energy(m, b, m, b, options.descriptors);
+  const CurvatureFields fields = curvature_fields(m, b, m, b);
+  DescriptorCandidate truth;
+  truth.seed = truth.screened = id;
+  ZoomOutOptions zoomout;
+  zoomout.final_size = 40;
+  const FlipFreeResult with = choose_flip_free(energy, b, b, turned, truth, options, zoomout, 1, &fields);
+  REQUIRE(with.curvature_errors.size() == 2);
+  INFO("curvature errors " << with.curvature_errors[0] << ", " << with.curvature_errors[1] << "; residuals "
+                           << with.choice.scores[0].residual << ", " << with.choice.scores[1].residual);
+  CHECK(with.curvature_errors[1] == 0.0);
+  CHECK(with.curvature_errors[0] > 0.0);
+  CHECK(with.descriptor_map_chosen);
+  CHECK(with.chosen_by_curvature);
+  CHECK(with.map == id);
+  // without the fields, with the rule off, or with the candidate's residual above the allowed
+  // ratio of the incumbent's, the incumbent stays
+  CHECK(choose_flip_free(energy, b, b, turned, truth, options, zoomout, 1, nullptr).map == turned);
+  FlipFreeOptions off = options;
+  off.curvature_margin = 0;
+  CHECK(choose_flip_free(energy, b, b, turned, truth, off, zoomout, 1, &fields).map == turned);
+  FlipFreeOptions strict = options;
+  strict.curvature_residual_ratio = 0.5 * with.choice.scores[1].residual / with.choice.scores[0].residual;
+  const FlipFreeResult s = choose_flip_free(energy, b, b, turned, truth, strict, zoomout, 1, &fields);
+  CHECK_FALSE(s.descriptor_map_chosen);
+  CHECK(s.map == turned);
+}
+
+TEST_CASE("choose_flip_free: a mirrored candidate never wins by its curvature") {
+  // On a bilaterally symmetric shape the mirror bends exactly like the truth (curvature error
+  // ~0), so only the orientation filter keeps it out.
+  const Mesh m = symmetric_creature(3);
+  const LaplaceBasis b = basis_of(m, 40);
+  FlipFreeOptions options;
+  options.descriptors.size = 20;
+  options.descriptors.descriptors.basis_size = 0;
+  options.curvature_residual_ratio = 1e9;
+  const FunctionalMapEnergy energy = functional_map_energy(m, b, m, b, options.descriptors);
+  const CurvatureFields fields = curvature_fields(m, b, m, b);
+  const VertexMap turned = half_turned(m);
+  DescriptorCandidate mirrored;
+  mirrored.seed = mirrored.screened = mirror_vertices(m);
+  ZoomOutOptions zoomout;
+  zoomout.final_size = 40;
+  const FlipFreeResult r = choose_flip_free(energy, b, b, turned, mirrored, options, zoomout, 1, &fields);
+  REQUIRE(r.curvature_errors.size() == 2);
+  INFO("curvature errors " << r.curvature_errors[0] << ", " << r.curvature_errors[1] << "; orientation ratios "
+                           << r.choice.scores[0].orientation_ratio << ", " << r.choice.scores[1].orientation_ratio);
+  CHECK(r.curvature_errors[1] < 0.5 * r.curvature_errors[0]);
+  CHECK(r.choice.scores[1].orientation_ratio > 1.0);
+  CHECK_FALSE(r.chosen_by_curvature);
+  CHECK(r.map == turned);
+}

@@ -71,6 +71,9 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"flip_free.refinement_step", [](PipelineOptions& o) { o.flip_free.refinement_step = 5; }},
       {"flip_free.screening_global_size", [](PipelineOptions& o) { o.flip_free.screening_global_size = 0; }},
       {"flip_free.screening_max_vertices", [](PipelineOptions& o) { o.flip_free.screening_max_vertices = 100; }},
+      {"flip_free.curvature_margin", [](PipelineOptions& o) { o.flip_free.curvature_margin = 0.0; }},
+      {"flip_free.curvature_residual_ratio", [](PipelineOptions& o) { o.flip_free.curvature_residual_ratio = 3.0; }},
+      {"flip_free.curvature.smoothing", [](PipelineOptions& o) { o.flip_free.curvature.smoothing = 1e-3; }},
       {"verification.max_candidates", [](PipelineOptions& o) { o.verification.max_candidates = 2; }},
       {"verification.consistency_band", [](PipelineOptions& o) { o.verification.consistency_band = 0.8; }},
       {"verification.margin", [](PipelineOptions& o) { o.verification.margin = 0.2; }},
@@ -139,6 +142,9 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(flip_free.refinement_step);
   SC_COMPARE(flip_free.screening_global_size);
   SC_COMPARE(flip_free.screening_max_vertices);
+  SC_COMPARE(flip_free.curvature_margin);
+  SC_COMPARE(flip_free.curvature_residual_ratio);
+  SC_COMPARE(flip_free.curvature.smoothing);
   SC_COMPARE(verification.max_candidates);
   SC_COMPARE(verification.consistency_band);
   SC_COMPARE(verification.margin);

@@ -14,12 +14,14 @@
 #include <spectral_corr/descriptor_fmap.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/laplace_basis.h>
+#include <spectral_corr/mean_curvature.h>
 #include <spectral_corr/types.h>
 #include <spectral_corr/zoomout.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -123,6 +125,49 @@ inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasi
   return out;
 }
 
+/// The two shapes' smoothed signed mean curvature (mean_curvature.h) at their bases' rows.
+struct CurvatureFields {
+  Eigen::VectorXd src, dst;
+};
+
+/// \brief curvature_fields over the vertices of \p src and \p dst (each mesh with the basis
+/// built on it).
+/// \throw InvalidInputError, SolverError as cotan_laplacian and mean_curvature
+inline CurvatureFields curvature_fields(const Mesh& src_mesh, const LaplaceBasis& src, const Mesh& dst_mesh,
+                                        const LaplaceBasis& dst, const MeanCurvatureOptions& options = {}) {
+  auto field = [&](const Mesh& mesh, const LaplaceBasis& basis) {
+    Eigen::VectorXi mask = Eigen::VectorXi::Zero(mesh.num_vertices());
+    for (int v : basis.vertices) mask(v) = 1;
+    const CotanLaplacian laplacian = cotan_laplacian(mesh, mask);
+    if (laplacian.vertices != basis.vertices)
+      throw InvalidInputError("curvature_fields: the basis was not built on this mesh's vertices");
+    return mean_curvature(mesh, laplacian, options);
+  };
+  return {field(src_mesh, src), field(dst_mesh, dst)};
+}
+
+/// \brief How differently a map bends the surface: the mass-weighted mean of (H_src(v) -
+/// H_dst(T v))^2 over the source basis rows whose image is a target basis row (lower = better).
+/// \throw InvalidInputError when no source row has such an image
+inline double curvature_error(const LaplaceBasis& src, const LaplaceBasis& dst, const CurvatureFields& curvature,
+                              const VertexMap& map) {
+  int dst_vertices = 0;
+  for (int w : dst.vertices) dst_vertices = std::max(dst_vertices, w + 1);
+  std::vector<int> dst_row(dst_vertices, -1);
+  for (size_t r = 0; r < dst.vertices.size(); ++r) dst_row[dst.vertices[r]] = static_cast<int>(r);
+  double sum = 0, mass = 0;
+  for (size_t r = 0; r < src.vertices.size(); ++r) {
+    const int v = src.vertices[r];
+    const int w = v < map.size() ? map(v) : -1;
+    if (w < 0 || w >= dst_vertices || dst_row[w] < 0) continue;
+    const double d = curvature.src(r) - curvature.dst(dst_row[w]);
+    sum += src.mass(r) * d * d;
+    mass += src.mass(r);
+  }
+  if (!(mass > 0)) throw InvalidInputError("curvature_error: no source vertex has an image in the target basis");
+  return sum / mass;
+}
+
 /// Options of flip_free_choice.
 struct FlipFreeOptions {
   /// Compute the descriptor functional map's candidate and choose (off: the pipeline's map stays)
@@ -137,6 +182,21 @@ struct FlipFreeOptions {
     return d;
   }();
   double margin = 0.1;  ///< a challenger's residual must be this fraction below the pipeline map's
+  /// An orientation-preserving challenger also wins with a curvature error (curvature_error) this
+  /// fraction below the pipeline map's (0 = off) and a residual at most curvature_residual_ratio
+  /// times the pipeline map's. The residual cannot see a human's half-turn (the half-turned map
+  /// often fits a functional map better than the truth); the curvature can. Measured on the
+  /// pipeline's own maps and candidates (2026-12-17, FAUST 5k all 161 pairs, TOSCA 5k 48): the 5
+  /// half-turned maps whose candidate was right had 0.46-0.65 times its curvature error; of the
+  /// wrong candidates, the one with the lowest ratio had 0.71 (TOSCA michael0 -> michael2, its
+  /// residual 2.4 times the map's), the next 0.79. Right candidates of right maps ranged down to
+  /// 0.31 (swapping one right map for another, within 0.012 of each other).
+  double curvature_margin = 0.3;
+  /// The curvature's challenger must not fit a functional map much worse: the right candidates
+  /// above had 0.92-1.88 times the map's residual, the wrong ones with the lowest curvature
+  /// ratios 2.4 and 1.75-2.15.
+  double curvature_residual_ratio = 2.0;
+  MeanCurvatureOptions curvature;  ///< the curvature fields' smoothing
   /// Basis growth per iteration of the candidate's ZoomOut (the pipeline's step is for the
   /// final map; the candidate only has to be good enough to be judged and, when chosen, accurate).
   /// Measured on TOSCA 5k (48 pairs) and FAUST 5k (20 pairs): 10 instead of 5 chose the same map
@@ -160,6 +220,9 @@ struct FlipFreeResult {
   VertexMap map;                 ///< the chosen map
   bool descriptor_map_chosen = false;
   MapChoice choice;              ///< scores of (0) the pipeline's map, (1) the descriptor candidate
+  /// curvature_error of (0) the pipeline's map and (1) the candidate (empty without curvature fields)
+  std::vector<double> curvature_errors;
+  bool chosen_by_curvature = false;  ///< the candidate won by its curvature error, not its residual
   double descriptor_solve_residual = 0;  ///< of the least-squares functional map
 };
 
@@ -219,18 +282,33 @@ inline DescriptorCandidate descriptor_candidate(const FunctionalMapEnergy& energ
 }
 
 /// \brief The flip-free choice between the pipeline's refined \p map and \p candidate
-/// (descriptor_candidate() with the same options): choose_map, and a chosen candidate screened
-/// locally is refined again with global searches throughout.
+/// (descriptor_candidate() with the same options): choose_map, or with \p curvature (the two
+/// shapes' curvature_fields) also an orientation-preserving candidate whose curvature error is
+/// options.curvature_margin lower and a residual at most options.curvature_residual_ratio times
+/// the map's; a chosen candidate screened locally is refined again with
+/// global searches throughout.
 /// \param map  #V(src mesh) the pipeline's refined map (outside the source basis the same images
 ///             as the candidate's outside_basis: ZoomOut does not move them)
 inline FlipFreeResult choose_flip_free(const FunctionalMapEnergy& energy, const LaplaceBasis& src_basis,
                                        const LaplaceBasis& dst_basis, const VertexMap& map,
                                        DescriptorCandidate candidate, const FlipFreeOptions& options,
-                                       const ZoomOutOptions& zoomout_options, int threads = 1) {
+                                       const ZoomOutOptions& zoomout_options, int threads = 1,
+                                       const CurvatureFields* curvature = nullptr) {
   FlipFreeResult out;
   out.descriptor_solve_residual = candidate.solve_residual;
   out.choice = choose_map(energy, src_basis, dst_basis, {map, candidate.screened}, options.margin);
   out.descriptor_map_chosen = out.choice.chosen == 1;
+  if (curvature && options.curvature_margin > 0) {
+    for (const VertexMap* m : {&map, static_cast<const VertexMap*>(&candidate.screened)})
+      out.curvature_errors.push_back(curvature_error(src_basis, dst_basis, *curvature, *m));
+    const bool preserving = !(out.choice.scores[1].orientation_ratio > 1.0);
+    const bool smooth_enough =
+        out.choice.scores[1].residual <= options.curvature_residual_ratio * out.choice.scores[0].residual;
+    if (!out.descriptor_map_chosen && preserving && smooth_enough &&
+        out.curvature_errors[1] < (1.0 - options.curvature_margin) * out.curvature_errors[0]) {
+      out.descriptor_map_chosen = out.chosen_by_curvature = true;
+    }
+  }
   if (!out.descriptor_map_chosen) {
     out.map = map;
   } else if (candidate.screened_locally) {
@@ -255,21 +333,27 @@ inline FlipFreeResult choose_flip_free(const FunctionalMapEnergy& energy, const 
 inline FlipFreeResult flip_free_choice(const FunctionalMapEnergy& energy, const Mesh& src_mesh,
                                        const LaplaceBasis& src_basis, const LaplaceBasis& dst_basis,
                                        const VertexMap& map, const FlipFreeOptions& options,
-                                       const ZoomOutOptions& zoomout_options, int threads = 1) {
+                                       const ZoomOutOptions& zoomout_options, int threads = 1,
+                                       const CurvatureFields* curvature = nullptr) {
   return choose_flip_free(energy, src_basis, dst_basis, map,
                           descriptor_candidate(energy, src_mesh, src_basis, dst_basis, map, options, zoomout_options,
                                                threads),
-                          options, zoomout_options, threads);
+                          options, zoomout_options, threads, curvature);
 }
 
-/// \brief flip_free_choice() with the energy of options.descriptors built here.
+/// \brief flip_free_choice() with the energy of options.descriptors and, when
+/// options.curvature_margin > 0, the curvature fields built here.
 inline FlipFreeResult flip_free_choice(const Mesh& src_mesh, const LaplaceBasis& src_basis, const Mesh& dst_mesh,
                                        const LaplaceBasis& dst_basis, const VertexMap& map,
                                        const FlipFreeOptions& options, const ZoomOutOptions& zoomout_options,
                                        int threads = 1) {
   const FunctionalMapEnergy energy =
       functional_map_energy(src_mesh, src_basis, dst_mesh, dst_basis, options.descriptors);
-  return flip_free_choice(energy, src_mesh, src_basis, dst_basis, map, options, zoomout_options, threads);
+  std::optional<CurvatureFields> curvature;
+  if (options.curvature_margin > 0)
+    curvature = curvature_fields(src_mesh, src_basis, dst_mesh, dst_basis, options.curvature);
+  return flip_free_choice(energy, src_mesh, src_basis, dst_basis, map, options, zoomout_options, threads,
+                          curvature ? &*curvature : nullptr);
 }
 
 }  // namespace spectral_corr

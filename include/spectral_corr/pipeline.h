@@ -143,6 +143,9 @@ struct MatchResult {
   int chosen_hypothesis = 0;       ///< index into hypotheses
   /// the flip-free step (map_choice.h) replaced the refined map by the descriptor functional map's
   bool descriptor_map_chosen = false;
+  bool descriptor_map_chosen_by_curvature = false;  ///< ... by its curvature error, not its residual
+  /// curvature_error of the refined map and of the descriptor candidate (empty when not computed)
+  std::vector<double> flip_free_curvature_errors;
   /// The solutions the dense verification judged (verification.h), the selection's choice first;
   /// empty when it did not run (off, or no other solution was nearly as consistent).
   struct VerifiedSolution {
@@ -417,6 +420,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   if (o.zoomout.final_size > 0) {
     const int threads_each = std::max(1, threads / 2);
     std::optional<DescriptorCandidate> candidate;
+    std::optional<CurvatureFields> curvature;
     std::string candidate_error;
     double candidate_seconds = 0;
     ZoomOutResult refined;
@@ -435,6 +439,8 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
             build_energy();
             candidate = descriptor_candidate(*energy, src.mesh, src.basis, dst.basis, out.map, o.flip_free,
                                              o.zoomout, threads > 1 ? threads_each : threads);
+            if (o.flip_free.curvature_margin > 0)
+              curvature = curvature_fields(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.curvature);
           } catch (const std::exception& e) {
             candidate_error = e.what();
           }
@@ -452,8 +458,10 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
       try {
         if (!candidate) throw SolverError(candidate_error);
         FlipFreeResult c = choose_flip_free(*energy, src.basis, dst.basis, out.map, std::move(*candidate),
-                                            o.flip_free, o.zoomout, threads);
+                                            o.flip_free, o.zoomout, threads, curvature ? &*curvature : nullptr);
         out.descriptor_map_chosen = c.descriptor_map_chosen;
+        out.flip_free_curvature_errors = c.curvature_errors;
+        out.descriptor_map_chosen_by_curvature = c.chosen_by_curvature;
         out.map = std::move(c.map);
       } catch (const std::exception& e) {  // an optional second opinion: the refined map stands
         out.warnings.push_back(std::string("flip-free choice skipped: ") + e.what());

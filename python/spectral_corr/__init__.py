@@ -174,7 +174,7 @@ def match(*meshes, progress=None, **options) -> MatchResult:
     "heat-direct", "exact", "fast-heat"), hypotheses, reassign, orient_rounds, improve_hypotheses,
     symmetry_maps, self_alignments, refine, refine_neighbours, refine_unweighted, zoomout,
     zoomout_start, zoomout_step, zoomout_global, verify, verify_size, verify_margin, flip_free (bool),
-    flip_free_size, flip_free_margin,
+    flip_free_size, flip_free_margin, flip_free_curvature,
     dense_anchors, orient_neighbours, orient_skip, proxy_above, proxy_vertices, seed, threads, paper.
     ``progress``: optional callable, called with a short line at the start of each stage.
     Returns a :class:`MatchResult`. Raises TypeError (unknown option, wrong type), ValueError
