@@ -121,16 +121,14 @@ TEST_CASE("descriptor_candidate: the pipeline's map is read only outside the sou
 }
 
 namespace {
-// every vertex to the vertex nearest its position turned half around the vertical axis
-VertexMap half_turned(const Mesh& m) {
-  const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  VertexMap turned(m.num_vertices());
-  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
-    Eigen::Index nearest = 0;
-    (m.V.rowwise() - (half_turn * m.V.row(v).transpose()).transpose()).rowwise().squaredNorm().minCoeff(&nearest);
-    turned(v) = static_cast<int>(nearest);
-  }
-  return turned;
+// the curvature rule alone: descriptors from all 40 eigenpairs (the procedural shapes have few
+// features), no residual limit unless a test sets one
+FlipFreeOptions curvature_rule_options() {
+  FlipFreeOptions options;
+  options.descriptors.size = 20;
+  options.descriptors.descriptors.basis_size = 0;
+  options.curvature_residual_ratio = 1e9;
+  return options;
 }
 }  // namespace
 
@@ -141,11 +139,8 @@ TEST_CASE("choose_flip_free: an orientation-preserving candidate that bends like
   const Mesh m = procedural::creature(3, 0.3, -0.2, 0.4);
   const LaplaceBasis b = basis_of(m, 40);
   const VertexMap id = identity(m.num_vertices()), turned = half_turned(m);
-  FlipFreeOptions options;
+  FlipFreeOptions options = curvature_rule_options();
   options.margin = 1.0;
-  options.descriptors.size = 20;
-  options.descriptors.descriptors.basis_size = 0;
-  options.curvature_residual_ratio = 1e9;
   const FunctionalMapEnergy energy = functional_map_energy(m, b, m, b, options.descriptors);
   const CurvatureFields fields = curvature_fields(m, b, m, b);
   DescriptorCandidate truth;
@@ -179,10 +174,7 @@ TEST_CASE("choose_flip_free: a mirrored candidate never wins by its curvature") 
   // ~0), so only the orientation filter keeps it out.
   const Mesh m = symmetric_creature(3);
   const LaplaceBasis b = basis_of(m, 40);
-  FlipFreeOptions options;
-  options.descriptors.size = 20;
-  options.descriptors.descriptors.basis_size = 0;
-  options.curvature_residual_ratio = 1e9;
+  const FlipFreeOptions options = curvature_rule_options();
   const FunctionalMapEnergy energy = functional_map_energy(m, b, m, b, options.descriptors);
   const CurvatureFields fields = curvature_fields(m, b, m, b);
   const VertexMap turned = half_turned(m);

@@ -61,15 +61,8 @@ TEST_CASE("curvature_error: zero for the identity, positive when bumps land wher
   const CurvatureFields fields = curvature_fields(m, b, m, b);
   const VertexMap id = identity(m.num_vertices());
   CHECK(curvature_error(b, b, fields, id) == 0.0);
-  // every vertex to the vertex nearest its position turned half around the vertical axis: the
-  // head and the tail swap places, the lobes no longer match
-  const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-  VertexMap turned(m.num_vertices());
-  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
-    Eigen::Index nearest = 0;
-    (m.V.rowwise() - (half_turn * m.V.row(v).transpose()).transpose()).rowwise().squaredNorm().minCoeff(&nearest);
-    turned(v) = static_cast<int>(nearest);
-  }
+  // the half-turn swaps head and tail: the lobes no longer match
+  const VertexMap turned = half_turned(m);
   CHECK(curvature_error(b, b, fields, turned) > 0.1 * (fields.src.array() - fields.src.mean()).square().mean());
   CHECK_THROWS_AS(curvature_error(b, b, fields, VertexMap::Constant(m.num_vertices(), -1)), InvalidInputError);
 }

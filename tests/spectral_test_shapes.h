@@ -6,6 +6,8 @@
 #include <spectral_corr/procedural_meshes.h>
 #include <spectral_corr/types.h>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 
 namespace sc_test {
@@ -60,6 +62,19 @@ inline double mean_error(const spectral_corr::Mesh& dst, const spectral_corr::Ve
 /// mean_error against the identity (the same vertices in two poses).
 inline double mean_error(const spectral_corr::Mesh& dst, const spectral_corr::VertexMap& map) {
   return mean_error(dst, map, identity(map.size()));
+}
+
+/// Each vertex to the vertex nearest its position turned half around the z axis (on the
+/// creatures: head and tail swapped, orientation kept).
+inline spectral_corr::VertexMap half_turned(const spectral_corr::Mesh& m) {
+  const Eigen::Matrix3d half_turn = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  spectral_corr::VertexMap turned(m.num_vertices());
+  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
+    Eigen::Index nearest = 0;
+    (m.V.rowwise() - (half_turn * m.V.row(v).transpose()).transpose()).rowwise().squaredNorm().minCoeff(&nearest);
+    turned(v) = static_cast<int>(nearest);
+  }
+  return turned;
 }
 
 }  // namespace sc_test

@@ -421,7 +421,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     const int threads_each = std::max(1, threads / 2);
     std::optional<DescriptorCandidate> candidate;
     std::optional<CurvatureFields> curvature;
-    std::string candidate_error;
+    std::string candidate_error, curvature_error_message;
     double candidate_seconds = 0;
     ZoomOutResult refined;
     if (o.progress) o.progress("spectral refinement (ZoomOut)");
@@ -439,10 +439,14 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
             build_energy();
             candidate = descriptor_candidate(*energy, src.mesh, src.basis, dst.basis, out.map, o.flip_free,
                                              o.zoomout, threads > 1 ? threads_each : threads);
+          } catch (const std::exception& e) {
+            candidate_error = e.what();
+          }
+          try {  // without the fields the residual rule alone decides
             if (o.flip_free.curvature_margin > 0)
               curvature = curvature_fields(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.curvature);
           } catch (const std::exception& e) {
-            candidate_error = e.what();
+            curvature_error_message = e.what();
           }
           candidate_seconds = seconds_since(t);
         });
@@ -455,6 +459,8 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     if (o.flip_free.enabled) {
       t0 = clock::now();
       say("flip-free choice (descriptor functional map)");
+      if (!curvature_error_message.empty())
+        out.warnings.push_back("flip-free curvature rule skipped: " + curvature_error_message);
       try {
         if (!candidate) throw SolverError(candidate_error);
         FlipFreeResult c = choose_flip_free(*energy, src.basis, dst.basis, out.map, std::move(*candidate),
