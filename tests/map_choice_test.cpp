@@ -10,6 +10,7 @@
 #include <catch2/catch.hpp>
 
 #include <cmath>
+#include <utility>
 
 #include "spectral_test_shapes.h"
 
@@ -121,33 +122,44 @@ TEST_CASE("descriptor_candidate: the pipeline's map is read only outside the sou
 }
 
 namespace {
-// the curvature rule alone: descriptors from all 40 eigenpairs (the procedural shapes have few
-// features), no residual limit unless a test sets one
-FlipFreeOptions curvature_rule_options() {
+// The curvature rule on one shape matched to itself: its 40-function basis, the descriptor
+// energy (WKS from all 40 eigenpairs: the procedural shapes have few features), both curvature
+// fields, and options with no residual limit unless a test sets one.
+struct CurvatureRuleCase {
+  Mesh m;
+  LaplaceBasis b;
   FlipFreeOptions options;
-  options.descriptors.size = 20;
-  options.descriptors.descriptors.basis_size = 0;
-  options.curvature_residual_ratio = 1e9;
-  return options;
-}
+  FunctionalMapEnergy energy;
+  CurvatureFields fields;
+  ZoomOutOptions zoomout;
+  VertexMap turned;  // the half-turn: orientation kept, head and tail swapped
+  explicit CurvatureRuleCase(Mesh mesh) : m(std::move(mesh)), b(basis_of(m, 40)), turned(half_turned(m)) {
+    options.descriptors.size = 20;
+    options.descriptors.descriptors.basis_size = 0;
+    options.curvature_residual_ratio = 1e9;
+    energy = functional_map_energy(m, b, m, b, options.descriptors);
+    fields = curvature_fields(m, b, m, b);
+    zoomout.final_size = 40;
+  }
+  /// choose_flip_free with \p candidate as the descriptor candidate (seed and screened map)
+  FlipFreeResult choose(const VertexMap& incumbent, const VertexMap& candidate, const FlipFreeOptions& o,
+                        bool with_fields = true) const {
+    DescriptorCandidate c;
+    c.seed = c.screened = candidate;
+    return choose_flip_free(energy, b, b, incumbent, c, o, zoomout, 1, with_fields ? &fields : nullptr);
+  }
+};
 }  // namespace
 
 TEST_CASE("choose_flip_free: an orientation-preserving candidate that bends like the source wins by its curvature") {
-  // The incumbent is the creature's half-turn about the vertical axis (orientation-preserving,
-  // head and tail swapped); the candidate is the truth. The residual rule is switched off (a
-  // margin of 1 asks for a negative residual), so only the curvature can decide.
-  const Mesh m = procedural::creature(3, 0.3, -0.2, 0.4);
-  const LaplaceBasis b = basis_of(m, 40);
-  const VertexMap id = identity(m.num_vertices()), turned = half_turned(m);
-  FlipFreeOptions options = curvature_rule_options();
+  // The incumbent is the creature's half-turn about the vertical axis; the candidate is the
+  // truth. The residual rule is switched off (a margin of 1 asks for a negative residual), so
+  // only the curvature can decide.
+  const CurvatureRuleCase c(procedural::creature(3, 0.3, -0.2, 0.4));
+  const VertexMap id = identity(c.m.num_vertices());
+  FlipFreeOptions options = c.options;
   options.margin = 1.0;
-  const FunctionalMapEnergy energy = functional_map_energy(m, b, m, b, options.descriptors);
-  const CurvatureFields fields = curvature_fields(m, b, m, b);
-  DescriptorCandidate truth;
-  truth.seed = truth.screened = id;
-  ZoomOutOptions zoomout;
-  zoomout.final_size = 40;
-  const FlipFreeResult with = choose_flip_free(energy, b, b, turned, truth, options, zoomout, 1, &fields);
+  const FlipFreeResult with = c.choose(c.turned, id, options);
   REQUIRE(with.curvature_errors.size() == 2);
   INFO("curvature errors " << with.curvature_errors[0] << ", " << with.curvature_errors[1] << "; residuals "
                            << with.choice.scores[0].residual << ", " << with.choice.scores[1].residual);
@@ -158,36 +170,27 @@ TEST_CASE("choose_flip_free: an orientation-preserving candidate that bends like
   CHECK(with.map == id);
   // without the fields, with the rule off, or with the candidate's residual above the allowed
   // ratio of the incumbent's, the incumbent stays
-  CHECK(choose_flip_free(energy, b, b, turned, truth, options, zoomout, 1, nullptr).map == turned);
+  CHECK(c.choose(c.turned, id, options, false).map == c.turned);
   FlipFreeOptions off = options;
   off.curvature_margin = 0;
-  CHECK(choose_flip_free(energy, b, b, turned, truth, off, zoomout, 1, &fields).map == turned);
+  CHECK(c.choose(c.turned, id, off).map == c.turned);
   FlipFreeOptions strict = options;
   strict.curvature_residual_ratio = 0.5 * with.choice.scores[1].residual / with.choice.scores[0].residual;
-  const FlipFreeResult s = choose_flip_free(energy, b, b, turned, truth, strict, zoomout, 1, &fields);
+  const FlipFreeResult s = c.choose(c.turned, id, strict);
   CHECK_FALSE(s.descriptor_map_chosen);
-  CHECK(s.map == turned);
+  CHECK(s.map == c.turned);
 }
 
 TEST_CASE("choose_flip_free: a mirrored candidate never wins by its curvature") {
   // On a bilaterally symmetric shape the mirror bends exactly like the truth (curvature error
   // ~0), so only the orientation filter keeps it out.
-  const Mesh m = symmetric_creature(3);
-  const LaplaceBasis b = basis_of(m, 40);
-  const FlipFreeOptions options = curvature_rule_options();
-  const FunctionalMapEnergy energy = functional_map_energy(m, b, m, b, options.descriptors);
-  const CurvatureFields fields = curvature_fields(m, b, m, b);
-  const VertexMap turned = half_turned(m);
-  DescriptorCandidate mirrored;
-  mirrored.seed = mirrored.screened = mirror_vertices(m);
-  ZoomOutOptions zoomout;
-  zoomout.final_size = 40;
-  const FlipFreeResult r = choose_flip_free(energy, b, b, turned, mirrored, options, zoomout, 1, &fields);
+  const CurvatureRuleCase c(symmetric_creature(3));
+  const FlipFreeResult r = c.choose(c.turned, mirror_vertices(c.m), c.options);
   REQUIRE(r.curvature_errors.size() == 2);
   INFO("curvature errors " << r.curvature_errors[0] << ", " << r.curvature_errors[1] << "; orientation ratios "
                            << r.choice.scores[0].orientation_ratio << ", " << r.choice.scores[1].orientation_ratio);
   CHECK(r.curvature_errors[1] < 0.5 * r.curvature_errors[0]);
   CHECK(r.choice.scores[1].orientation_ratio > 1.0);
   CHECK_FALSE(r.chosen_by_curvature);
-  CHECK(r.map == turned);
+  CHECK(r.map == c.turned);
 }
