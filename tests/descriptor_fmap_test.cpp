@@ -99,3 +99,43 @@ TEST_CASE("descriptor_functional_map: the orientation term tells a symmetric sha
   CHECK(r_mirror < 0.05);
   CHECK(r_id > 0.15);
 }
+
+TEST_CASE("functional_map_energy: each term weighs by its typical size, so a descriptor set given twice fits the same map") {
+  // Duplicated descriptors double every descriptor-dependent term but carry no new information:
+  // the normalization (per independent descriptor) must leave the minimizer where it was. With
+  // fixed weights on raw terms the Laplacian term would lose half its weight and C would move.
+  const Mesh m = procedural::articulated_blob(3, 0.0, 0.0), n = procedural::articulated_blob(3, 0.6, -0.4);
+  const LaplaceBasis bm = basis_of(m, 40), bn = basis_of(n, 40);
+  DescriptorMapOptions options;
+  options.size = 12;
+  const Eigen::MatrixXd dm = wave_kernel_signature(bm, options.descriptors), dn = wave_kernel_signature(bn, options.descriptors);
+  Eigen::MatrixXd dm2(dm.rows(), 2 * dm.cols()), dn2(dn.rows(), 2 * dn.cols());
+  dm2 << dm, dm;
+  dn2 << dn, dn;
+  const FunctionalMapEnergy once = functional_map_energy(m, bm, dm, n, bn, dn, options);
+  const FunctionalMapEnergy twice = functional_map_energy(m, bm, dm2, n, bn, dn2, options);
+  // the WKS overload is the same energy
+  const FunctionalMapEnergy wks = functional_map_energy(m, bm, n, bn, options);
+  const Eigen::MatrixXd C = minimize_functional_map_energy(once);
+  CHECK((minimize_functional_map_energy(wks) - C).norm() < 1e-12 * C.norm());
+  const Eigen::MatrixXd C2 = minimize_functional_map_energy(twice);
+  INFO("|C2 - C| / |C| = " << (C2 - C).norm() / C.norm());
+  CHECK((C2 - C).norm() < 1e-6 * C.norm());
+  CHECK(twice.descriptor_weight == Approx(0.5 * once.descriptor_weight));
+  CHECK(twice.laplacian_weight == Approx(once.laplacian_weight));
+  // and the two operator terms weigh alike: at a random orthonormal C each weighted term is about
+  // its option's weight times the number of independent descriptors
+  const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(Eigen::MatrixXd::Random(12, 12)).householderQ();
+  const FunctionalMapEnergy::Terms t = once.terms(Q);
+  const double commutativity = once.commutativity_weight * t.commutativity, orientation = once.orientation_weight * t.orientation;
+  INFO("weighted at a random C: commutativity " << commutativity << ", orientation " << orientation);
+  CHECK(commutativity / orientation == Approx(1.0).epsilon(0.5));
+}
+
+TEST_CASE("functional_map_energy: descriptors that do not fit the bases are an error") {
+  const Mesh m = procedural::lobed_blob(3);
+  const LaplaceBasis b = basis_of(m, 20);
+  const Eigen::MatrixXd d = wave_kernel_signature(b);
+  CHECK_THROWS_AS(functional_map_energy(m, b, d, m, b, d.leftCols(3)), InvalidInputError);
+  CHECK_THROWS_AS(functional_map_energy(m, b, d.topRows(10), m, b, d.topRows(10)), InvalidInputError);
+}

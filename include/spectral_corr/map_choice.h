@@ -172,9 +172,13 @@ inline double curvature_error(const LaplaceBasis& src, const LaplaceBasis& dst, 
 struct FlipFreeOptions {
   /// Compute the descriptor functional map's candidate and choose (off: the pipeline's map stays)
   bool enabled = true;
-  /// The candidate's functional map: k = 30, WKS from the first 30 eigenpairs (pyFM's choice;
+  /// The candidate's functional map: k = 30 (pyFM's), WKS from the first 30 eigenpairs (pyFM: 128;
   /// measured on 20 FAUST 5k pairs, the candidate alone was wrong on 6 pairs, against 9 with WKS
-  /// from all 120 eigenpairs and 5 of 8 hard pairs without the orientation term).
+  /// from all 120 eigenpairs and 5 of 8 hard pairs without the orientation term; all with the
+  /// earlier fixed term weights). With the normalized terms (descriptor_fmap.h), on the 20 FAUST
+  /// pairs whose map was wrong and 20 others (2026-12-18), the median error of the point map before
+  /// ZoomOut was 0.236 / 0.078 (wrong / other pairs) from 30 eigenpairs, 0.238 / 0.061 from 60,
+  /// 0.197 / 0.060 from 120, 0.230 / 0.097 with k = 40; each below 0.15 on 4-5 of the 20: kept.
   DescriptorMapOptions descriptors = [] {
     DescriptorMapOptions d;
     d.size = 30;
@@ -194,8 +198,11 @@ struct FlipFreeOptions {
   double curvature_margin = 0.3;
   /// The curvature's challenger must not fit a functional map much worse: the right candidates
   /// above had 0.92-1.88 times the map's residual, the wrong ones with the lowest curvature
-  /// ratios 2.4 and 1.75-2.15.
-  double curvature_residual_ratio = 2.0;
+  /// ratios 2.4 and 1.75-2.15 (first measurement, 2.0 chosen). With the normalized descriptor
+  /// terms (2026-12-18, same 209 pairs) the candidates that won by curvature had 0.96-1.66 times
+  /// the map's residual, and three wrong candidates of right maps passed the curvature margin
+  /// (ratios 0.66-0.70) with 2.02, 2.02 and 3.1 times it: 1.8 sits in that gap.
+  double curvature_residual_ratio = 1.8;
   MeanCurvatureOptions curvature;  ///< the curvature fields' smoothing
   /// Basis growth per iteration of the candidate's ZoomOut (the pipeline's step is for the
   /// final map; the candidate only has to be good enough to be judged and, when chosen, accurate).
