@@ -3,7 +3,6 @@
 // a rotated copy (C ≈ I), and a bilaterally symmetric shape against itself, where the
 // orientation term alone tells the identity from the mirror.
 #include <spectral_corr/descriptor_fmap.h>
-#include <spectral_corr/map_choice.h>
 #include <spectral_corr/mesh_checks.h>
 #include <spectral_corr/procedural_meshes.h>
 
@@ -109,9 +108,7 @@ TEST_CASE("functional_map_energy: each term weighs by its typical size, so a des
   const LaplaceBasis bm = basis_of(m, 40), bn = basis_of(n, 40);
   DescriptorMapOptions options;
   options.size = 12;
-  // the WKS overload's descriptors: unit mass norm in unit area
-  const Eigen::MatrixXd dm = wave_kernel_signature(unit_area_basis(bm), options.descriptors),
-                        dn = wave_kernel_signature(unit_area_basis(bn), options.descriptors);
+  const Eigen::MatrixXd dm = wave_kernel_signature(bm, options.descriptors), dn = wave_kernel_signature(bn, options.descriptors);
   Eigen::MatrixXd dm2(dm.rows(), 2 * dm.cols()), dn2(dn.rows(), 2 * dn.cols());
   dm2 << dm, dm;
   dn2 << dn, dn;
@@ -141,27 +138,4 @@ TEST_CASE("functional_map_energy: descriptors that do not fit the bases are an e
   const Eigen::MatrixXd d = wave_kernel_signature(b);
   CHECK_THROWS_AS(functional_map_energy(m, b, d, m, b, d.leftCols(3)), InvalidInputError);
   CHECK_THROWS_AS(functional_map_energy(m, b, d.topRows(10), m, b, d.topRows(10)), InvalidInputError);
-}
-
-TEST_CASE("functional_map_energy: in unit area, the constant maps to the constant as under a point map") {
-  // Each basis measures lengths in its own pose-dependent unit (laplace_basis.h), so the two
-  // shapes' areas in those units differ; a point map pulls the target's constant eigenfunction
-  // back to map_scale times the source's. The energy's minimizer must agree (it did not when the
-  // descriptors were normalized in each basis's own units: C(0,0) came out near 1).
-  const Mesh m = procedural::articulated_blob(3, 0.0, 0.0), n = procedural::articulated_blob(3, 1.2, -1.0);
-  const LaplaceBasis bm = basis_of(m, 40), bn = basis_of(n, 40);
-  DescriptorMapOptions options;
-  options.size = 12;
-  const FunctionalMapEnergy energy = functional_map_energy(m, bm, n, bn, options);
-  const double truth = functional_map_of(bm, bn, identity(m.num_vertices()), 12)(0, 0);
-  INFO("areas " << bm.mass.sum() << " and " << bn.mass.sum() << ", map_scale " << energy.map_scale << ", C(0,0) of the true map " << truth);
-  REQUIRE(std::abs(energy.map_scale - 1.0) > 0.01);  // the units differ enough to matter
-  CHECK(std::abs(truth) == Approx(energy.map_scale).epsilon(1e-6));
-  const Eigen::MatrixXd C = minimize_functional_map_energy(energy);
-  INFO("C(0,0) of the energy's minimizer " << C(0, 0));
-  CHECK(C(0, 0) == Approx(truth).epsilon(0.004));
-  // and the unit-area basis is still mass-orthonormal
-  const LaplaceBasis unit = unit_area_basis(bm);
-  CHECK(unit.mass.sum() == Approx(1.0));
-  CHECK((unit.functions.transpose() * unit.mass.asDiagonal() * unit.functions - Eigen::MatrixXd::Identity(40, 40)).norm() < 1e-8);
 }

@@ -169,17 +169,12 @@ struct FunctionalMapEnergy {
   /// The terms' weights: the options' weights over the terms' typical sizes (functional_map_energy)
   double descriptor_weight = 1, laplacian_weight = 0, commutativity_weight = 0, orientation_weight = 0;
   double orientation_sign = 1;     ///< +1 preserving, -1 reversing
-  /// The terms live in the two bases rescaled to unit area (unit_area_basis); a functional map in
-  /// the bases as given is map_scale times one there (map_scale = sqrt(area_src / area_dst) in
-  /// the bases' units). terms() and operator() take C in the bases as given.
-  double map_scale = 1;
 
   /// The four terms at \p C (k by k), unweighted.
   struct Terms {
     double descriptors = 0, laplacian = 0, commutativity = 0, orientation = 0;
   };
-  Terms terms(const Eigen::MatrixXd& C_given) const {
-    const Eigen::MatrixXd C = C_given / map_scale;
+  Terms terms(const Eigen::MatrixXd& C) const {
     Terms t;
     t.descriptors = (C * At - As).squaredNorm();
     t.laplacian = (C.array().square() * laplacian.array()).sum();
@@ -195,32 +190,12 @@ struct FunctionalMapEnergy {
   }
 };
 
-/// \brief \p basis rescaled to unit total area: mass / A, functions * sqrt(A) (still
-/// mass-orthonormal), eigenvalues * A.
-///
-/// Why: each basis measures lengths in its own shape's unit (the RMS distance of its vertices
-/// from their centroid, laplace_basis.h), which depends on the pose: on FAUST tr_reg_039 ->
-/// tr_reg_057 the two areas in those units differ by 19%. Descriptors normalized to unit mass
-/// norm in such units, and eigenvalues compared across them, then ask a functional map to scale
-/// functions by that ratio, which no point map does; in unit area both shapes agree.
-inline LaplaceBasis unit_area_basis(const LaplaceBasis& basis) {
-  LaplaceBasis out = basis;
-  const double area = basis.mass.sum();
-  if (!(area > 0)) throw InvalidInputError("unit_area_basis: the basis has no area");
-  out.functions *= std::sqrt(area);
-  out.mass /= area;
-  out.values *= area;
-  return out;
-}
-
 /// \brief Precompute the energy's terms for given descriptors: their coefficients,
 /// multiplication and orientation operators in the first k eigenfunctions.
 /// \param src_mesh, dst_mesh    the meshes the bases were computed on (faces for the orientation term)
 /// \param src_basis, dst_basis  bases with at least 2 eigenfunctions
 /// \param src_descriptors, dst_descriptors  #n by #D functions on each basis's rows, column d of
-///        one corresponding to column d of the other and compared pointwise: a descriptor
-///        should take the same values at corresponding points (options.descriptors is not used).
-///        The terms are computed in the unit-area bases (unit_area_basis, FunctionalMapEnergy::map_scale).
+///        one corresponding to column d of the other (options.descriptors is not used)
 /// \throw InvalidInputError (too small a basis, descriptors that do not fit the bases)
 inline FunctionalMapEnergy functional_map_energy(const Mesh& src_mesh, const LaplaceBasis& src_basis,
                                                  const Eigen::MatrixXd& src_descriptors, const Mesh& dst_mesh,
@@ -241,22 +216,20 @@ inline FunctionalMapEnergy functional_map_energy(const Mesh& src_mesh, const Lap
   const int k = e.k;
   const Eigen::MatrixXd& ds = src_descriptors;
   const Eigen::MatrixXd& dt = dst_descriptors;
-  const LaplaceBasis src = unit_area_basis(src_basis), dst = unit_area_basis(dst_basis);
-  e.map_scale = std::sqrt(src_basis.mass.sum() / dst_basis.mass.sum());
-  e.As = src.functions.leftCols(k).transpose() * src.mass.asDiagonal() * ds;
-  e.At = dst.functions.leftCols(k).transpose() * dst.mass.asDiagonal() * dt;
+  e.As = src_basis.functions.leftCols(k).transpose() * src_basis.mass.asDiagonal() * ds;
+  e.At = dst_basis.functions.leftCols(k).transpose() * dst_basis.mass.asDiagonal() * dt;
   e.laplacian.resize(k, k);
   for (int i = 0; i < k; ++i)
-    for (int j = 0; j < k; ++j) e.laplacian(i, j) = std::pow(src.values(i) - dst.values(j), 2);
+    for (int j = 0; j < k; ++j) e.laplacian(i, j) = std::pow(src_basis.values(i) - dst_basis.values(j), 2);
   e.laplacian /= std::max(e.laplacian.sum(), 1e-300);
   if (options.commutativity_weight > 0) {
-    e.Ds = multiplication_operators(src, ds, k);
-    e.Dt = multiplication_operators(dst, dt, k);
+    e.Ds = multiplication_operators(src_basis, ds, k);
+    e.Dt = multiplication_operators(dst_basis, dt, k);
   }
   e.orientation_sign = options.reverse_orientation ? -1.0 : 1.0;
   if (options.orientation_weight > 0) {
-    e.Os = orientation_operators(src_mesh, src, ds, k);
-    e.Ot = orientation_operators(dst_mesh, dst, dt, k);
+    e.Os = orientation_operators(src_mesh, src_basis, ds, k);
+    e.Ot = orientation_operators(dst_mesh, dst_basis, dt, k);
   }
   // Each weight applies to its term divided by the term's typical size (pyFM 1.3's canonical
   // normalization): the terms' raw sizes grow differently with k and the number of descriptors,
@@ -266,8 +239,7 @@ inline FunctionalMapEnergy functional_map_energy(const Mesh& src_mesh, const Lap
   // coefficients without the constant): a descriptor set given twice fits the same map. Measured against the previous fixed scaling (descriptors 1, Laplacian normalized to
   // sum 1, commutativity raw, orientation as heavy as the rest at C = I), on the 20 FAUST 5k pairs
   // whose map was wrong (2026-12-18): the candidate's point map before ZoomOut 0.280 -> 0.236
-  // median error, right after ZoomOut on 6 pairs instead of 3. The unit-area bases (below) then
-  // took it to 0.213, below 0.15 on 7 of the 20 (before: 4; on 20 other pairs 0.078 -> 0.066).
+  // median error, right after ZoomOut on 6 pairs instead of 3.
   const auto effective_count = [](const Eigen::MatrixXd& A) {
     const Eigen::MatrixXd G = A.bottomRows(A.rows() - 1).transpose() * A.bottomRows(A.rows() - 1);
     const double norm2 = G.squaredNorm();
@@ -300,16 +272,14 @@ inline FunctionalMapEnergy functional_map_energy(const Mesh& src_mesh, const Lap
 inline FunctionalMapEnergy functional_map_energy(const Mesh& src_mesh, const LaplaceBasis& src_basis,
                                                  const Mesh& dst_mesh, const LaplaceBasis& dst_basis,
                                                  const DescriptorMapOptions& options = {}) {
-  // normalized to unit mass norm in unit area, i.e. unit RMS value on both shapes
-  return functional_map_energy(src_mesh, src_basis, wave_kernel_signature(unit_area_basis(src_basis), options.descriptors),
-                               dst_mesh, dst_basis, wave_kernel_signature(unit_area_basis(dst_basis), options.descriptors),
-                               options);
+  return functional_map_energy(src_mesh, src_basis, wave_kernel_signature(src_basis, options.descriptors), dst_mesh,
+                               dst_basis, wave_kernel_signature(dst_basis, options.descriptors), options);
 }
 
 /// \brief The C minimizing \p energy: its normal equations in vec(C) (column-major, k^2
 /// unknowns), one dense Cholesky solve.
 /// \param[out] residual  optional |H x - b| / |b| of the normal equations
-/// \return k by k C in the bases as given (FunctionalMapEnergy::map_scale times the minimizer)
+/// \return k by k C
 /// \throw SolverError when the normal matrix is not positive definite
 inline Eigen::MatrixXd minimize_functional_map_energy(const FunctionalMapEnergy& energy, double* residual = nullptr) {
   const int k = energy.k, N = k * k;
@@ -334,7 +304,7 @@ inline Eigen::MatrixXd minimize_functional_map_energy(const FunctionalMapEnergy&
                       " normal matrix is not positive definite");
   const Eigen::VectorXd x = llt.solve(b);
   if (residual) *residual = (H * x - b).norm() / std::max(b.norm(), 1e-300);
-  return energy.map_scale * Eigen::Map<const Eigen::MatrixXd>(x.data(), k, k);
+  return Eigen::Map<const Eigen::MatrixXd>(x.data(), k, k);
 }
 
 /// \brief A functional map fitted to the two shapes' descriptors (no seed map), and its point map.

@@ -179,9 +179,6 @@ struct FlipFreeOptions {
   /// pairs whose map was wrong and 20 others (2026-12-18), the median error of the point map before
   /// ZoomOut was 0.236 / 0.078 (wrong / other pairs) from 30 eigenpairs, 0.238 / 0.061 from 60,
   /// 0.197 / 0.060 from 120, 0.230 / 0.097 with k = 40; each below 0.15 on 4-5 of the 20: kept.
-  /// In unit-area bases (descriptor_fmap.h): 0.213 / 0.066 from 30 (7 of 20 below 0.15), 0.190 /
-  /// 0.055 from 120 (6 of 20): kept at 30. Fixing the constant's column of C at its point-map value
-  /// (pyFM's L-BFGS keeps it at its start) was worse: 0.242 median on the first 15 pairs.
   DescriptorMapOptions descriptors = [] {
     DescriptorMapOptions d;
     d.size = 30;
