@@ -74,6 +74,21 @@ target_include_directories(spectral_corr_headers INTERFACE
 target_compile_features(spectral_corr_headers INTERFACE cxx_std_17)
 target_link_libraries(spectral_corr_headers INTERFACE Eigen3::Eigen Spectra::Spectra Threads::Threads)
 
+# The build machine's vector instructions (AVX2 and FMA on ours): Eigen's dense products, the
+# ZoomOuts' share of a 5k pair, run on 4 doubles per instruction instead of the x86-64 baseline's
+# 2 (SSE2). Measured 2026-12-18: TOSCA 5k cat0 -> cat1 4.2 s -> 3.2 s, the same map. On by default
+# (the tool is built where it runs, by scripts/setup.sh or pip); turn it off for binaries or wheels
+# that must run on other machines. It is a usage requirement, not a private flag: code that links
+# the library and passes it Eigen objects must be compiled for the same instruction set, or the
+# two disagree on Eigen's alignment of heap storage.
+include(CheckCXXCompilerFlag)
+check_cxx_compiler_flag(-march=native SPECTRAL_CORR_HAS_MARCH_NATIVE)
+option(SPECTRAL_CORR_NATIVE "Compile for the build machine's instruction set (-march=native)"
+       ${SPECTRAL_CORR_HAS_MARCH_NATIVE})
+if(SPECTRAL_CORR_NATIVE)
+  target_compile_options(spectral_corr_headers INTERFACE -march=native)
+endif()
+
 # ---- compiled part: the stages behind OpenMesh, CGAL and FLANN -------------------------------
 # CGAL is instantiated in geodesics_cgal.cpp only: it dominates compile time (heat_geodesics.cpp,
 # our own heat method, is Eigen only).

@@ -455,7 +455,7 @@ class Results {
     if (out.ok()) {
       const auto& tm = out.result.timings;
       log_.detail(p.name + ": MDS+align " + fixed(tm.embedding) + " s, assignment " + fixed(tm.assignment) +
-                  " s, refinement " + fixed(tm.refinement) + " s, dense " + fixed(tm.dense) + " s");
+                  " s, verification " + fixed(tm.verification) + " s, refinement " + fixed(tm.refinement) + " s, dense " + fixed(tm.dense) + " s");
     }
   }
 

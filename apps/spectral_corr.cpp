@@ -86,7 +86,8 @@ std::string verbose_report(const sc::MatchResult& r) {
       << "\n";
   const auto& t = r.timings;
   s << "time (s): geodesic setup " << fixed(t.geodesic_setup) << ", sampling " << fixed(t.sampling) << ", MDS+align "
-    << fixed(t.embedding) << ", assignment " << fixed(t.assignment) << ", refinement " << fixed(t.refinement)
+    << fixed(t.embedding) << ", assignment " << fixed(t.assignment) << ", verification "
+    << fixed(t.verification) << ", refinement " << fixed(t.refinement)
     << ", dense " << fixed(t.dense) << ", spectral refinement " << fixed(t.spectral_refinement)
     << ", flip-free choice " << fixed(t.flip_free) << ", proxy " << fixed(t.proxy) << ", total "
     << fixed(t.total);

@@ -326,6 +326,7 @@ nb::dict result_dict(sc::MatchResult& r, const sc::PipelineOptions& o, std::vect
   timings["sampling"] = t.sampling;
   timings["embedding"] = t.embedding;
   timings["assignment"] = t.assignment;
+  timings["verification"] = t.verification;
   timings["refinement"] = t.refinement;
   timings["dense"] = t.dense;
   timings["spectral_refinement"] = t.spectral_refinement;

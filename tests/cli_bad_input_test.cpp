@@ -690,10 +690,14 @@ TEST_CASE("bug 4: an open tube matched to its rigid copy gives the identity (CGA
   check_valid_case(dir, {"open_tube_boundary", "", "", t, moved(t), {"-n", "40", "-g", "heat"}, ""});
 }
 
-// Known failure: the slip of bug 4 itself, with CGAL's heat geodesics and without the flip-free
-// choice. [!shouldfail] keeps ctest green while the bug is open and turns red once it is fixed:
-// then drop the tag.
-TEST_CASE("bug 4: the open tube with CGAL heat geodesics and no flip-free choice slips",
+// Known failure: the slip of bug 4 itself, in the assignment (no ZoomOut, no flip-free choice),
+// with CGAL's heat geodesics. [!shouldfail] keeps ctest green while the bug is open and turns red
+// once it is fixed: then drop the tag. The slip depends on the last bits of the input: the pair
+// is read from tests/data, as open_tube() and moved() computed it for the x86-64 baseline (SSE2,
+// no FMA). Compiled with FMA (-march=native) the same code rounds the rigid copy differently and
+// that copy does not slip; nor, in such a build, does this pair once ZoomOut has run (measured
+// 2026-12-18: 160/160, 0/160 without ZoomOut; the x86-64 baseline build 51/160 either way).
+TEST_CASE("bug 4: the open tube with CGAL heat geodesics slips in the assignment",
           "[cli][valid][bug4][!shouldfail]") {
   if (!sc_test::cli_built()) {
     // SC_REQUIRE_CLI() would pass, which [!shouldfail] reports as a failure
@@ -701,8 +705,12 @@ TEST_CASE("bug 4: the open tube with CGAL heat geodesics and no flip-free choice
     FAIL("not run");
   }
   TempDir dir;
-  const sc::Mesh t = open_tube();
-  check_valid_case(dir, {"open_tube_boundary", "", "", t, moved(t), {"-n", "40", "-g", "heat", "--flip-free", "0"}, ""});
+  const std::string data = std::string(SC_SOURCE_DIR) + "/tests/data/";
+  const sc::Mesh t = sc::read_mesh(data + "bug4_open_tube_src.off");
+  const sc::Mesh t_moved = sc::read_mesh(data + "bug4_open_tube_dst.off");
+  REQUIRE(t.V.rows() == 160);
+  check_valid_case(dir, {"open_tube_boundary", "", "", t, t_moved,
+                         {"-n", "40", "-g", "heat", "--flip-free", "0", "--zoomout", "0"}, ""});
   // what the map does instead: the mean segment offset k' - k of each ring (0 = right)
   const std::vector<long> map = map_entries(dir / "open_tube_boundary.map");
   std::ostringstream slip;

@@ -108,13 +108,13 @@ inline PipelineOptions paper_options(PipelineOptions base = {}) {
 /// header): same options, same line; no thread count, no timings.
 std::string describe_options(const PipelineOptions& options);
 
-/// Per-stage wall time in seconds (assignment: solving, improving, composing, choosing and the
-/// dense verification; flip_free: the descriptor candidate, computed alongside the spectral
+/// Per-stage wall time in seconds (assignment: solving, improving, composing and choosing;
+/// verification: the dense verification of the best solutions (verification.h); flip_free: the descriptor candidate, computed alongside the spectral
 /// refinement on two or more threads (so the two overlap), plus the choice; proxy: decimating
 /// the larger of the two meshes, plus the lift).
 struct StageTimings {
-  double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, refinement = 0, dense = 0,
-         spectral_refinement = 0, flip_free = 0, proxy = 0, total = 0;
+  double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, verification = 0, refinement = 0,
+         dense = 0, spectral_refinement = 0, flip_free = 0, proxy = 0, total = 0;
 };
 
 /// What was tried for one hypothesis, and the final solution it led to.
@@ -376,6 +376,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     out.warnings.push_back("the most consistent solution reverses orientation and no orientation-preserving one "
                            "is close: the map may be left/right flipped");
   size_t chosen = choice.chosen;
+  out.timings.assignment = seconds_since(t0);
 
   // 5b. Dense verification of the solutions nearly as consistent as the chosen one
   // (verification.h), by the criterion of the flip-free step, whose energy it shares.
@@ -384,6 +385,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   auto build_energy = [&] {
     if (!energy) energy = functional_map_energy(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.descriptors);
   };
+  t0 = clock::now();
   if (spectral && o.verification.max_candidates > 1) {
     std::vector<BaseAssignment> assignments;
     for (const SpectralSolution& s : solutions) assignments.push_back(s.assignment);
@@ -409,7 +411,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     }
   }
   out.chosen_hypothesis = static_cast<int>(chosen);
-  out.timings.assignment = seconds_since(t0);
+  out.timings.verification = seconds_since(t0);
 
   // 6-7. Anchor refinement, then the dense map.
   refine_and_extend(src, dst, solutions[chosen].assignment, E, o, threads, release_rows, out);

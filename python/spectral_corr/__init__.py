@@ -57,7 +57,7 @@ class MatchResult:
     ``map``: #V(src) int32, the target vertex of each source vertex (-1 = unmatched).
     ``base_src``, ``base_dst``: the matched base vertex pairs (vertex ids; #B each), ``base_score``
     their eigenvector entries (``base_pairs`` gives them as one #B by 2 array).
-    ``timings``: seconds per stage (geodesic_setup, sampling, embedding, assignment, refinement,
+    ``timings``: seconds per stage (geodesic_setup, sampling, embedding, assignment, verification, refinement,
     dense, spectral_refinement, flip_free, proxy, total). ``warnings``: what the CLI would print as warnings. ``hypotheses``: one dict per
     hypothesis tried (chamfer, mirror, scores, ...), ``chosen_hypothesis`` the index of the one used.
     ``options``: the options line the CLI writes into the map header.

@@ -30,8 +30,8 @@ def test_rigid_copy_maps_to_itself(small_pair):
     assert r.base_pairs.shape == (len(r.base_src), 2)
     assert np.array_equal(r.base_pairs[:, 0], r.base_src)
     assert np.all(np.diff(r.base_score) <= 0)  # best pairs first
-    assert set(r.timings) == {"geodesic_setup", "sampling", "embedding", "assignment", "refinement", "dense",
-                              "spectral_refinement", "flip_free", "proxy", "total"}
+    assert set(r.timings) == {"geodesic_setup", "sampling", "embedding", "assignment", "verification", "refinement",
+                              "dense", "spectral_refinement", "flip_free", "proxy", "total"}
     assert r.timings["proxy"] == 0  # 642 vertices: matched directly
     assert r.timings["total"] >= r.timings["assignment"] >= 0
     assert r.warnings == []
