@@ -7,6 +7,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <numeric>
 #include <random>
 #include <vector>
 
@@ -142,6 +143,32 @@ TEST_CASE("zoomout: the local search walks to the nearest target vertex and prop
   const Eigen::VectorXi part = detail::local_nearest(sphere.V.transpose(), sphere.V.transpose(), basis, basis, image, some, 2);
   for (Eigen::Index v = 0; v < n; ++v)
     CHECK(part(v) == (std::find(some.begin(), some.end(), int(v)) != some.end() ? found(v) : image(v)));
+}
+
+TEST_CASE("zoomout: the local search moves along edges only") {
+  // Ten target vertices on a line (1-D embedding) and the query at 0. Vertex 9 is the query
+  // itself, but from vertex 0 the walk goes downhill to 7 (its only neighbour) and stops there:
+  // 7's neighbours 0 and 8 are farther. Vertex 1 lists 9 as a neighbour; a walk that read the
+  // neighbour lists between the old and the new index after a move would have jumped to it.
+  LaplaceBasis dst;
+  const std::vector<std::vector<int>> edges = {{7}, {2, 9}, {1, 3}, {2, 4}, {3, 5}, {4, 6}, {5}, {0, 8}, {7, 9}, {1, 8}};
+  dst.neighbour_start = {0};
+  for (const auto& e : edges) {
+    dst.neighbours.insert(dst.neighbours.end(), e.begin(), e.end());
+    dst.neighbour_start.push_back(static_cast<int>(dst.neighbours.size()));
+  }
+  dst.vertices.resize(10);
+  std::iota(dst.vertices.begin(), dst.vertices.end(), 0);
+  Eigen::MatrixXd targets(1, 10);
+  targets << 10, 20, 20, 20, 20, 20, 20, 5, 8, 0;
+  LaplaceBasis src;  // one source row without neighbours, starting at target vertex 0
+  src.vertices = {0};
+  src.neighbour_start = {0, 0};
+  const Eigen::MatrixXd query = Eigen::MatrixXd::Zero(1, 1);
+  const Eigen::VectorXi start = Eigen::VectorXi::Zero(1);
+  CHECK(detail::local_nearest(targets, query, src, dst, start, {}, 1)(0) == 7);
+  // from 8 it reaches 9 over the edge between them
+  CHECK(detail::local_nearest(targets, query, src, dst, Eigen::VectorXi::Constant(1, 8), {}, 1)(0) == 9);
 }
 
 TEST_CASE("zoomout: the basis carries the mesh's edge graph") {

@@ -112,11 +112,15 @@ Eigen::VectorXi local_nearest(const Eigen::MatrixBase<Targets>& targets, const E
         const double d = distance(w);
         if (d < best) best = d, at = w;
       }
-      for (bool moved = at >= 0; moved;) {  // strictly downhill, so it ends
-        moved = false;
-        for (int i = dst.neighbour_start[at]; i < dst.neighbour_start[at + 1]; ++i) {
+      // Steepest descent: each step goes to the nearest of the current vertex's neighbours, if
+      // it is nearer. (The range is read before the scan: moving inside it used to read the
+      // neighbour lists of every vertex between the old and the new index, thousands of
+      // distances per step on a 5k mesh, a quarter of a FAUST pair's cycles.)
+      for (int from = at; from >= 0; from = at == from ? -1 : at) {  // strictly downhill, so it ends
+        const int end = dst.neighbour_start[from + 1];
+        for (int i = dst.neighbour_start[from]; i < end; ++i) {
           const double d = distance(dst.neighbours[i]);
-          if (d < best) best = d, at = dst.neighbours[i], moved = true;
+          if (d < best) best = d, at = dst.neighbours[i];
         }
       }
       next(r) = at;
