@@ -112,6 +112,12 @@ TEST_CASE("descriptor_candidate: the pipeline's map is read only outside the sou
     CHECK(a.screened(v) == (in_basis ? b.screened(v) : id(v)));
     if (!in_basis) CHECK(b.screened(v) == other(v));
   }
+  // computed without the map, then completed with it: the same candidate (the pipeline's order)
+  DescriptorCandidate c = descriptor_candidate(energy, m, bm, br, VertexMap(), options, zoomout, 1);
+  for (Eigen::Index v = creature.V.rows(); v < m.num_vertices(); ++v) CHECK(c.screened(v) == -1);
+  complete_outside_basis(c, id);
+  CHECK(c.seed == a.seed);
+  CHECK(c.screened == a.screened);
   // the creature's part is the truth (up to the mirror, which the orientation term rules out)
   CHECK(mean_error(r, a.screened, id) < 0.05);
   // and the split step chooses as the one-call step does

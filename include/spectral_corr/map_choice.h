@@ -266,11 +266,13 @@ struct DescriptorCandidate {
 
 /// \brief The flip-free step's candidate: the descriptor functional map (descriptor_fmap.h), its
 /// point map and the screening ZoomOut. It needs neither the pipeline's map nor its anchors, so
-/// the pipeline computes it alongside its own spectral refinement.
+/// the pipeline computes it in the background from the start of the pair's work, with an empty
+/// \p outside_basis, and completes it with its dense map later (complete_outside_basis).
 /// \param energy           functional_map_energy() of the two shapes with options.descriptors
 /// \param src_mesh         the mesh the source basis is over
 /// \param outside_basis    #V(src mesh) images of the source vertices outside the source basis
-///                         (which no functional map reaches): the pipeline's dense map
+///                         (which no functional map reaches): the pipeline's dense map; where it
+///                         is shorter (empty) those vertices keep -1, which ZoomOut never reads
 /// \param zoomout_options  the refinement of the candidate (the pipeline's)
 /// \throw InvalidInputError, SolverError as descriptor_functional_map
 inline DescriptorCandidate descriptor_candidate(const FunctionalMapEnergy& energy, const Mesh& src_mesh,
@@ -286,6 +288,15 @@ inline DescriptorCandidate descriptor_candidate(const FunctionalMapEnergy& energ
   out.screened_locally = screening.global_search_size > 0;
   out.screened = zoomout(src_basis, dst_basis, out.seed, screening, threads).map;
   return out;
+}
+
+/// \brief Give the source vertices outside the basis that \p candidate left unmatched (-1) their
+/// image in \p outside_basis: the same candidate as descriptor_candidate() given that map, since
+/// neither the functional map nor ZoomOut reads or moves those vertices.
+inline void complete_outside_basis(DescriptorCandidate& candidate, const VertexMap& outside_basis) {
+  for (VertexMap* m : {&candidate.seed, &candidate.screened})
+    for (Eigen::Index v = 0; v < m->size() && v < outside_basis.size(); ++v)
+      if ((*m)(v) < 0) (*m)(v) = outside_basis(v);
 }
 
 /// \brief The flip-free choice between the pipeline's refined \p map and \p candidate

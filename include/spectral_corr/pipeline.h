@@ -39,6 +39,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <future>
 #include <limits>
 #include <memory>
 #include <numeric>
@@ -109,9 +110,11 @@ inline PipelineOptions paper_options(PipelineOptions base = {}) {
 std::string describe_options(const PipelineOptions& options);
 
 /// Per-stage wall time in seconds (assignment: solving, improving, composing and choosing;
-/// verification: the dense verification of the best solutions (verification.h); flip_free: the descriptor candidate, computed alongside the spectral
-/// refinement on two or more threads (so the two overlap), plus the choice; proxy: decimating
-/// the larger of the two meshes, plus the lift).
+/// verification: the dense verification of the best solutions (verification.h); flip_free: the
+/// descriptor candidate and curvature fields, computed in the background from the start of the
+/// pair's work on two or more threads (so they overlap the assignment, the verification and the
+/// refinements), plus the choice; proxy: decimating the larger of the two meshes, plus the lift).
+/// With background work the stages do not add up to the total.
 struct StageTimings {
   double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, verification = 0, refinement = 0,
          dense = 0, spectral_refinement = 0, flip_free = 0, proxy = 0, total = 0;
@@ -298,6 +301,41 @@ void refine_and_extend(const BasicPreparedShape<Solver>& src, const BasicPrepare
   out.timings.dense = seconds_since(t0);
 }
 
+/// The flip-free step's inputs that need only the two bases: the descriptor candidate (computed
+/// without the dense map: complete_outside_basis() gives it the images outside the source basis)
+/// and the curvature fields, or why each is missing.
+struct FlipFreeInputs {
+  std::optional<DescriptorCandidate> candidate;
+  std::string candidate_error;
+  std::optional<CurvatureFields> curvature;
+  std::string curvature_error;
+  double seconds = 0;  ///< wall time of their computation
+};
+
+/// \brief The flip-free step's descriptor candidate and curvature fields over the bases of two
+/// prepared shapes; failures are reported in the result, not thrown (each is an optional second
+/// opinion: without it the refined map stands, or the residual rule alone decides).
+inline FlipFreeInputs flip_free_inputs_of(const std::shared_future<FunctionalMapEnergy>& energy, const Mesh& src_mesh,
+                                          const LaplaceBasis& src_basis, const Mesh& dst_mesh,
+                                          const LaplaceBasis& dst_basis, const PipelineOptions& o, int threads) {
+  const auto t0 = std::chrono::steady_clock::now();
+  FlipFreeInputs in;
+  try {
+    in.candidate = descriptor_candidate(energy.get(), src_mesh, src_basis, dst_basis, VertexMap(), o.flip_free,
+                                        o.zoomout, threads);
+  } catch (const std::exception& e) {
+    in.candidate_error = e.what();
+  }
+  try {
+    if (o.flip_free.curvature_margin > 0)
+      in.curvature = curvature_fields(src_mesh, src_basis, dst_mesh, dst_basis, o.flip_free.curvature);
+  } catch (const std::exception& e) {
+    in.curvature_error = e.what();
+  }
+  in.seconds = seconds_since(t0);
+  return in;
+}
+
 /// match_prepared_with(), calling \p release_rows once the samplings' rows are no longer read.
 template <class Solver, class ReleaseRows>
 MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
@@ -314,6 +352,26 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   // 1. Even sampling on both shapes: done per shape (prepare_shape); here its counts and warnings.
   report_samplings(src, dst, o, out);
   const Sampling &S = src.sampling, &T = dst.sampling;
+
+  // The functional-map energy of the two bases (verification and flip-free step), the flip-free
+  // step's descriptor candidate and the curvature fields need neither the assignment nor the dense
+  // map, so on two or more threads they run in the background from here: they fill the cores the
+  // assignment leaves idle (it improves 3 solutions at a time on 2 threads) and overlap the
+  // verification's and the anchor refinement's work. On one thread each runs where it is first
+  // needed (std::launch::deferred), as before. The results do not depend on the policy.
+  const bool spectral = o.zoomout.final_size > 0 && !src.basis.vertices.empty() && !dst.basis.vertices.empty();
+  const int threads_each = std::max(1, threads / 2);
+  const std::launch policy = threads > 1 ? std::launch::async : std::launch::deferred;
+  std::shared_future<FunctionalMapEnergy> energy;
+  if (spectral && (o.flip_free.enabled || o.verification.max_candidates > 1))
+    energy = std::async(policy, [&] {
+               return functional_map_energy(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.descriptors);
+             }).share();
+  std::future<FlipFreeInputs> flip_free_inputs;
+  if (spectral && o.flip_free.enabled)
+    flip_free_inputs = std::async(policy, [&, energy] {
+      return flip_free_inputs_of(energy, src.mesh, src.basis, dst.mesh, dst.basis, o, threads > 1 ? threads_each : threads);
+    });
 
   // 2. MDS embeddings of the base-to-base distances (per shape) and their alignment hypotheses.
   auto t0 = clock::now();
@@ -380,11 +438,6 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
 
   // 5b. Dense verification of the solutions nearly as consistent as the chosen one
   // (verification.h), by the criterion of the flip-free step, whose energy it shares.
-  const bool spectral = o.zoomout.final_size > 0 && !src.basis.vertices.empty() && !dst.basis.vertices.empty();
-  std::optional<FunctionalMapEnergy> energy;
-  auto build_energy = [&] {
-    if (!energy) energy = functional_map_energy(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.descriptors);
-  };
   t0 = clock::now();
   if (spectral && o.verification.max_candidates > 1) {
     std::vector<BaseAssignment> assignments;
@@ -393,7 +446,6 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     if (verified.size() > 1) {
       say("verifying " + std::to_string(verified.size()) + " solutions densely");
       try {
-        build_energy();
         std::vector<VertexMap> seeds;
         for (size_t h : verified) {
           const BaseAssignment& a = solutions[h].assignment;
@@ -401,7 +453,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
               matched_anchors(a.src, a.dst, S.base_vertices, S.distances, T.base_vertices, T.distances, E.scale);
           seeds.push_back(dense_map(anchors.src_rows, anchors.dst_rows, T.radius * E.scale, o.dense, threads));
         }
-        const Verification v = verify_maps(*energy, src.basis, dst.basis, seeds, o.verification, threads);
+        const Verification v = verify_maps(energy.get(), src.basis, dst.basis, seeds, o.verification, threads);
         for (size_t c = 0; c < verified.size(); ++c)
           out.verified.push_back({static_cast<int>(verified[c]), v.choice.scores[c]});
         chosen = verified[v.chosen];
@@ -416,66 +468,39 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   // 6-7. Anchor refinement, then the dense map.
   refine_and_extend(src, dst, solutions[chosen].assignment, E, o, threads, release_rows, out);
 
-  // 8. Spectral refinement of the dense map (zoomout.h), and alongside it the flip-free step's
-  // descriptor candidate, which needs neither (side by side on two or more threads: each ZoomOut
-  // runs its fits on one core).
+  // 8. Spectral refinement of the dense map (zoomout.h).
   if (o.zoomout.final_size > 0) {
-    const int threads_each = std::max(1, threads / 2);
-    std::optional<DescriptorCandidate> candidate;
-    std::optional<CurvatureFields> curvature;
-    std::string candidate_error, curvature_error_message;
-    double candidate_seconds = 0;
-    ZoomOutResult refined;
+    t0 = clock::now();
     if (o.progress) o.progress("spectral refinement (ZoomOut)");
-    parallel_invoke(
-        threads > 1 && o.flip_free.enabled,
-        [&] {
-          const auto t = clock::now();
-          refined = spectral_refinement(src, dst, out.map, o, o.flip_free.enabled ? threads_each : threads);
-          out.timings.spectral_refinement = seconds_since(t);
-        },
-        [&] {
-          if (!o.flip_free.enabled) return;
-          const auto t = clock::now();
-          try {  // an optional second opinion: on failure the refined map stands
-            build_energy();
-            candidate = descriptor_candidate(*energy, src.mesh, src.basis, dst.basis, out.map, o.flip_free,
-                                             o.zoomout, threads > 1 ? threads_each : threads);
-          } catch (const std::exception& e) {
-            candidate_error = e.what();
-          }
-          try {  // without the fields the residual rule alone decides
-            if (o.flip_free.curvature_margin > 0)
-              curvature = curvature_fields(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.curvature);
-          } catch (const std::exception& e) {
-            curvature_error_message = e.what();
-          }
-          candidate_seconds = seconds_since(t);
-        });
+    ZoomOutResult refined = spectral_refinement(src, dst, out.map, o, threads);
+    out.timings.spectral_refinement = seconds_since(t0);
     if (refined.rejected)
       out.warnings.push_back("spectral refinement rejected: its map fits a functional map worse (residual " +
                              std::to_string(refined.residual) + ") than the dense map (" +
                              std::to_string(refined.seed_residual) + "); the dense map is kept");
-    out.map = std::move(refined.map);
     // 9. The flip-free choice between the refined map and the descriptor candidate (map_choice.h).
-    if (o.flip_free.enabled) {
+    if (flip_free_inputs.valid()) {
       t0 = clock::now();
       say("flip-free choice (descriptor functional map)");
-      if (!curvature_error_message.empty())
-        out.warnings.push_back("flip-free curvature rule skipped: " + curvature_error_message);
+      FlipFreeInputs in = flip_free_inputs.get();
+      if (!in.curvature_error.empty()) out.warnings.push_back("flip-free curvature rule skipped: " + in.curvature_error);
       try {
-        if (!candidate) throw SolverError(candidate_error);
-        FlipFreeResult c = choose_flip_free(*energy, src.basis, dst.basis, out.map, std::move(*candidate),
-                                            o.flip_free, o.zoomout, threads, curvature ? &*curvature : nullptr);
+        if (!in.candidate) throw SolverError(in.candidate_error);
+        // the candidate was computed before the dense map existed: its vertices outside the
+        // source basis take their images from it now
+        complete_outside_basis(*in.candidate, out.map);
+        FlipFreeResult c = choose_flip_free(energy.get(), src.basis, dst.basis, refined.map, std::move(*in.candidate),
+                                            o.flip_free, o.zoomout, threads, in.curvature ? &*in.curvature : nullptr);
         out.descriptor_map_chosen = c.descriptor_map_chosen;
         out.flip_free_curvature_errors = c.curvature_errors;
         out.descriptor_map_chosen_by_curvature = c.chosen_by_curvature;
-        out.map = std::move(c.map);
+        refined.map = std::move(c.map);
       } catch (const std::exception& e) {  // an optional second opinion: the refined map stands
         out.warnings.push_back(std::string("flip-free choice skipped: ") + e.what());
       }
-      out.timings.flip_free = candidate_seconds + seconds_since(t0);
+      out.timings.flip_free = in.seconds + seconds_since(t0);
     }
+    out.map = std::move(refined.map);
   }
   // 10. A map of proxies: lifted to the given meshes (proxy.h).
   if (!src.proxy.empty() || !dst.proxy.empty()) {
