@@ -78,8 +78,9 @@ TEST_CASE("flip_free_choice: a mirrored map of a symmetric shape is replaced by 
 }
 
 TEST_CASE("descriptor_candidate: the pipeline's map is read only outside the source basis") {
-  // The pipeline computes the candidate alongside its spectral refinement, from the dense map
-  // instead of the refined one: right only because the two differ on basis vertices alone.
+  // The pipeline computes the candidate before its dense map exists and completes it outside the
+  // source basis afterwards (complete_outside_basis); then compares it with the refined map:
+  // right only because the dense and the refined map differ on basis vertices alone.
   // A creature plus a small sphere far away; the bases cover the creature (its largest component).
   const Mesh creature = symmetric_creature(3), sphere = procedural::icosphere(1);
   Mesh m;

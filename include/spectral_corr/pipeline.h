@@ -406,13 +406,20 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     reports[h].mirror = E.alignment.hypotheses[h].mirror;
     sets[h] = nearest_candidates(E.alignment.aligned_src(h), E.alignment.dst_points, o.candidates);
   }
+  // The source's self-maps (step 4) do not depend on the solutions: on two or more threads they
+  // are found while the hypotheses are solved and improved (whose last round keeps one core busy).
+  std::future<std::vector<SelfMap>> self_maps_found;
+  if (o.symmetry.max_self_maps > 0)
+    self_maps_found = std::async(policy, [&] {
+      return source_self_maps(E.src.points, src_shape, src_unit, S.radius, params, o.alignment, o.candidates,
+                              o.solve, o.symmetry, threads);
+    });
   solve_batch(sets, reports, o.reassignment.hypotheses);
 
   // 4. Compose the most consistent solution with the source's self-maps (symmetry.h).
   if (o.symmetry.max_self_maps > 0) {
     say("symmetry test: composing with the source's intrinsic self-maps");
-    const std::vector<SelfMap> self_maps = source_self_maps(E.src.points, src_shape, src_unit, S.radius, params,
-                                                            o.alignment, o.candidates, o.solve, o.symmetry, threads);
+    const std::vector<SelfMap> self_maps = self_maps_found.get();
     const BaseAssignment phi = solutions[most_consistent(scores())].assignment;
     sets.clear();
     reports.clear();
