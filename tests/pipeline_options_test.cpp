@@ -50,7 +50,7 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"selection.prefer_orientation_preserving",
        [](PipelineOptions& o) { o.selection.prefer_orientation_preserving = false; }},
       {"selection.consistency_factor", [](PipelineOptions& o) { o.selection.consistency_factor = 1.5; }},
-      {"refinement.iterations", [](PipelineOptions& o) { o.refinement.iterations = 1; }},
+      {"refinement.iterations", [](PipelineOptions& o) { o.refinement.iterations = 3; }},
       {"refinement.neighbours", [](PipelineOptions& o) { o.refinement.neighbours = 100; }},
       {"refinement.inverse_distance_weights", [](PipelineOptions& o) { o.refinement.inverse_distance_weights = false; }},
       {"refinement.search_factor", [](PipelineOptions& o) { o.refinement.search_factor = 2.0; }},

@@ -44,7 +44,7 @@ TEST_CASE("describe_shape_options names exactly the options of the per-shape wor
   const std::string base = describe_shape_options(o);
   PipelineOptions p = o;
   p.candidates.k = 9;  // per pair only
-  p.refinement.iterations = 1;
+  p.refinement.iterations = 3;
   p.threads = 1;
   p.zoomout.initial_size = 10;  // the basis size is the final one
   p.zoomout.step = 2;

@@ -28,7 +28,11 @@ namespace spectral_corr {
 
 /// Options of refine_anchor_images.
 struct RefinementOptions {
-  int iterations = 3;          ///< refinement rounds (each computes one target row per anchor); 0 = off
+  /// Refinement rounds (each computes one target row per anchor); 0 = off. One round since
+  /// 2026-12-18: with the spectral refinement after it, rounds 2 and 3 changed nothing measurable
+  /// (161 FAUST pairs: the same 17 wrong, mean direct 0.0679 either way; TOSCA 5k 0.0188 either
+  /// way; TOSCA full resolution 0.0286 -> 0.0285) and cost ~0.2 s per 5k pair.
+  int iterations = 1;
   int neighbours = 1000;       ///< nearest anchors (source geodesic distance) voting for each anchor; clamped to all
   /// Weight each voter by 1 / (d^2 + r^2), d its source distance: isometric distortion grows with
   /// distance, so this is the inverse variance, and far voters still pin down a global slide
