@@ -1,7 +1,8 @@
 // decimate_to_proxy (proxy.h): OpenMesh's decimater, in this file only.
 #include <spectral_corr/proxy.h>
 
-#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+#include "decimation_mesh.h"
+
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
@@ -10,19 +11,9 @@
 
 namespace spectral_corr {
 
-namespace {
-struct DoubleTraits : OpenMesh::DefaultTraits {
-  typedef OpenMesh::Vec3d Point;
-  typedef OpenMesh::Vec3d Normal;
-  VertexAttributes(OpenMesh::Attributes::Status);
-  EdgeAttributes(OpenMesh::Attributes::Status);
-  FaceAttributes(OpenMesh::Attributes::Status | OpenMesh::Attributes::Normal);
-};
-using OMesh = OpenMesh::TriMesh_ArrayKernelT<DoubleTraits>;
-}  // namespace
-
 ProxyMesh decimate_to_proxy(const Mesh& mesh, int vertices) {
   if (vertices < 4) throw InvalidInputError("decimate_to_proxy: a proxy needs at least 4 vertices, not " + std::to_string(vertices));
+  using OMesh = detail::DecimationMesh;
   OMesh om;
   std::vector<OMesh::VertexHandle> handles(static_cast<size_t>(mesh.V.rows()));
   for (Eigen::Index v = 0; v < mesh.V.rows(); ++v)
