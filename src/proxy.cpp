@@ -4,6 +4,7 @@
 #include "decimation_mesh.h"
 
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>
+#include <OpenMesh/Tools/Decimater/ModAspectRatioT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 
@@ -37,6 +38,14 @@ ProxyMesh decimate_to_proxy(const Mesh& mesh, int vertices) {
   decimater.add(quadric);
   decimater.module(quadric).unset_max_err();  // priority only: collapse to the count
   decimater.add(normal_flipping);
+  // No collapse may leave a face thinner than aspect ratio 1e5 (longest edge squared over twice
+  // the area) unless it improves on the faces it replaces. Without it a midpoint-subdivided mesh
+  // (collinear vertices along every old edge) got proxies with faces of zero area, which the
+  // pipeline rejects: michael0 subdivided to 210k vertices failed. 1e5 changes no proxy of the 56
+  // shared meshes above 12000 vertices; 1e3 changed 10 of them. It costs ~0.2 s at 52k vertices.
+  OpenMesh::Decimater::ModAspectRatioT<OMesh>::Handle aspect_ratio;
+  decimater.add(aspect_ratio);
+  decimater.module(aspect_ratio).set_aspect_ratio(1e5f);
   if (!decimater.initialize()) throw InvalidInputError("decimate_to_proxy: OpenMesh's decimater did not initialize");
   decimater.decimate_to(static_cast<size_t>(vertices));
 

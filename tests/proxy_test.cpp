@@ -1,4 +1,5 @@
 #include <spectral_corr/evaluation.h>
+#include <spectral_corr/mesh_checks.h>
 #include <spectral_corr/pipeline.h>
 #include <spectral_corr/procedural_meshes.h>
 #include <spectral_corr/proxy.h>
@@ -59,6 +60,20 @@ TEST_CASE("decimate_to_proxy keeps a subset of the vertices where they were, and
   CHECK(mean < 0.05 * edge);
   CHECK(worst < edge);  // at the tips of the lobes, which the decimation blunts
   CHECK_THROWS_AS(decimate_to_proxy(mesh, 3), InvalidInputError);
+}
+
+TEST_CASE("decimate_to_proxy: a midpoint-subdivided mesh gets a proxy without faces of zero area", "[proxy]") {
+  // three collinear vertices along every old edge: collapsing along them made slivers of zero
+  // area (a few to dozens at these sizes without the aspect-ratio rule), which the pipeline rejects
+  const Mesh mesh = procedural::midpoint_subdivided(procedural::creature(3, 0.3, -0.2, 0.2));  // 2562 vertices
+  for (const int vertices : {600, 1500}) {
+    INFO(vertices << " proxy vertices");
+    const ProxyMesh proxy = decimate_to_proxy(mesh, vertices);
+    CHECK(proxy.mesh.V.rows() <= vertices + vertices / 20);
+    CHECK(count_degenerate_faces(proxy.mesh) == 0);
+    CHECK_NOTHROW(validate_mesh(proxy.mesh, "proxy"));
+    CHECK(proxy.mesh.F.rows() == 2 * proxy.mesh.V.rows() - 4);
+  }
 }
 
 TEST_CASE("decimate_to_proxy: a mesh OpenMesh cannot take is a clear error", "[proxy]") {

@@ -55,6 +55,36 @@ inline Mesh icosphere(int subdivisions) {
   return m;
 }
 
+/// \brief One 1-to-4 midpoint subdivision of \p mesh (new vertices at the edge midpoints, not
+/// projected): the same surface with three collinear vertices along every old edge.
+inline Mesh midpoint_subdivided(const Mesh& mesh) {
+  std::vector<Eigen::RowVector3d> verts;
+  for (Eigen::Index v = 0; v < mesh.V.rows(); ++v) verts.push_back(mesh.V.row(v));
+  std::map<std::pair<int, int>, int> midpoint;
+  auto mid = [&](int a, int b) {
+    const auto key = std::minmax(a, b);
+    auto it = midpoint.find(key);
+    if (it != midpoint.end()) return it->second;
+    verts.push_back(0.5 * (verts[static_cast<size_t>(a)] + verts[static_cast<size_t>(b)]));
+    const int id = static_cast<int>(verts.size()) - 1;
+    midpoint.emplace(key, id);
+    return id;
+  };
+  Mesh m;
+  m.F.resize(4 * mesh.F.rows(), 3);
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const int p = mesh.F(f, 0), q = mesh.F(f, 1), r = mesh.F(f, 2);
+    const int a = mid(p, q), b = mid(q, r), c = mid(r, p);
+    m.F.row(4 * f) << p, a, c;
+    m.F.row(4 * f + 1) << q, b, a;
+    m.F.row(4 * f + 2) << r, c, b;
+    m.F.row(4 * f + 3) << a, b, c;
+  }
+  m.V.resize(static_cast<Eigen::Index>(verts.size()), 3);
+  for (size_t i = 0; i < verts.size(); ++i) m.V.row(static_cast<Eigen::Index>(i)) = verts[i];
+  return m;
+}
+
 /// \brief Flat rectangular grid in the z = 0 plane: nx by ny vertices over [0, width] x [0, height].
 /// Vertex (i, j) has index j·nx + i. Each cell is split into two triangles.
 inline Mesh grid(int nx, int ny, double width = 1.0, double height = 1.0) {

@@ -59,7 +59,8 @@ struct ProxyMesh {
 };
 
 /// \brief \p mesh decimated to about \p vertices vertices by quadric-error halfedge collapses
-/// that never flip a face normal (OpenMesh ModQuadric + ModNormalFlipping), with its lift.
+/// that never flip a face normal nor leave a sliver face (OpenMesh ModQuadric + ModNormalFlipping
+/// + ModAspectRatio at 1e5), with its lift.
 /// The decimater may stop above the count (every further collapse would flip a face).
 /// \pre \p mesh passes validate_mesh
 /// \throw InvalidInputError when \p vertices < 4 or OpenMesh cannot take a face of \p mesh
