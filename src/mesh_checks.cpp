@@ -9,20 +9,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 #include <queue>
 #include <sstream>
-#include <unordered_map>
 #include <vector>
 
 namespace spectral_corr {
 namespace {
-
-std::uint64_t edge_key(int a, int b) {
-  const auto lo = static_cast<std::uint32_t>(std::min(a, b));
-  const auto hi = static_cast<std::uint32_t>(std::max(a, b));
-  return (static_cast<std::uint64_t>(lo) << 32) | hi;
-}
 
 std::string prefix(const std::string& where) { return where.empty() ? std::string("mesh: ") : where + ": "; }
 
@@ -50,31 +42,83 @@ struct EdgeFaces {
   int count = 0;
 };
 
-/// Faces incident to each undirected edge; throws when an edge has more than two.
-/// Assumes indices are valid (checked by the caller).
-std::unordered_map<std::uint64_t, EdgeFaces> edge_faces(const Mesh& mesh, const std::string& where) {
-  std::unordered_map<std::uint64_t, EdgeFaces> map;
-  map.reserve(static_cast<size_t>(mesh.F.rows()) * 2);
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-    for (int c = 0; c < 3; ++c) {
-      const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
-      EdgeFaces& e = map[edge_key(a, b)];
-      if (e.count == 2) {
-        std::ostringstream msg;
-        msg << prefix(where) << "non-manifold edge (" << std::min(a, b) << ", " << std::max(a, b)
-            << ") is shared by more than two faces (faces " << e.face[0] << ", " << e.face[1] << ", " << f << ")";
-        throw InvalidInputError(msg.str());
+/// The faces incident to each undirected edge, grouped by the edge's lower vertex (compressed
+/// rows: a few entries per vertex, sorted). Why not a hash map of edges: validate_mesh runs up to
+/// four times per mesh on the way into the pipeline, and at 52k vertices the hash map made it
+/// ~85 ms; sorted small groups are several times faster.
+class EdgeFaceTable {
+ public:
+  /// Throws when an edge has more than two faces, naming the first face (in face order) that is
+  /// an edge's third. Assumes indices are valid (checked by the caller).
+  EdgeFaceTable(const Mesh& mesh, const std::string& where) {
+    const Eigen::Index nf = mesh.F.rows();
+    start_.assign(static_cast<size_t>(mesh.V.rows()) + 1, 0);
+    for (Eigen::Index f = 0; f < nf; ++f)
+      for (int c = 0; c < 3; ++c) ++start_[static_cast<size_t>(std::min(mesh.F(f, c), mesh.F(f, (c + 1) % 3))) + 1];
+    for (size_t v = 1; v < start_.size(); ++v) start_[v] += start_[v - 1];
+    entries_.resize(static_cast<size_t>(3 * nf));
+    std::vector<int> cursor(start_.begin(), start_.end() - 1);
+    for (Eigen::Index f = 0; f < nf; ++f)
+      for (int c = 0; c < 3; ++c) {
+        const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
+        entries_[static_cast<size_t>(cursor[std::min(a, b)]++)] = {std::max(a, b), static_cast<int>(f)};
       }
-      e.face[e.count++] = f;
+    // by upper vertex, then face: an edge's faces in face order
+    for (size_t v = 0; v + 1 < start_.size(); ++v)
+      std::sort(entries_.begin() + start_[v], entries_.begin() + start_[v + 1]);
+    throw_on_non_manifold_edge(mesh, where);
+  }
+
+  /// The faces of edge (a, b) in face order; count 0 when it is no edge.
+  EdgeFaces at(int a, int b) const {
+    const int lo = std::min(a, b), hi = std::max(a, b);
+    EdgeFaces out;
+    for (int k = start_[static_cast<size_t>(lo)]; k < start_[static_cast<size_t>(lo) + 1]; ++k) {
+      const auto& [upper, face] = entries_[static_cast<size_t>(k)];
+      if (upper < hi) continue;
+      if (upper > hi || out.count == 2) break;
+      out.face[out.count++] = face;
     }
-  return map;
-}
+    return out;
+  }
+
+ private:
+  void throw_on_non_manifold_edge(const Mesh& mesh, const std::string& where) const {
+    // the first (face, corner) where a third face meets an edge, as a scan in face order finds it
+    Eigen::Index first_face = -1;
+    int first_corner = 0, lo = 0, hi = 0;
+    size_t run_begin = 0;
+    for (size_t v = 0; v + 1 < start_.size(); ++v)
+      for (size_t k = static_cast<size_t>(start_[v]); k < static_cast<size_t>(start_[v + 1]); ++k) {
+        if (k == static_cast<size_t>(start_[v]) || entries_[k].first != entries_[k - 1].first) run_begin = k;
+        if (k - run_begin != 2) continue;
+        const Eigen::Index f = entries_[k].second;
+        int c = 0;
+        while (std::min(mesh.F(f, c), mesh.F(f, (c + 1) % 3)) != static_cast<int>(v) ||
+               std::max(mesh.F(f, c), mesh.F(f, (c + 1) % 3)) != entries_[k].first)
+          ++c;
+        if (first_face < 0 || f < first_face || (f == first_face && c < first_corner)) {
+          first_face = f;
+          first_corner = c;
+          lo = static_cast<int>(v);
+          hi = entries_[k].first;
+        }
+      }
+    if (first_face < 0) return;
+    const EdgeFaces e = at(lo, hi);
+    std::ostringstream msg;
+    msg << prefix(where) << "non-manifold edge (" << lo << ", " << hi << ") is shared by more than two faces (faces "
+        << e.face[0] << ", " << e.face[1] << ", " << first_face << ")";
+    throw InvalidInputError(msg.str());
+  }
+
+  std::vector<int> start_;                     ///< #V + 1: vertex v's entries are [start_[v], start_[v + 1])
+  std::vector<std::pair<int, int>> entries_;  ///< (upper vertex, face) of each edge side
+};
 
 /// Throws when the faces around a vertex form more than one fan (two sheets touching at a point,
 /// a "bowtie"): a halfedge structure cannot represent it, and geodesics would pass through it.
-/// \param edges  edge_faces(mesh)
-void check_manifold_vertices(const Mesh& mesh, const std::unordered_map<std::uint64_t, EdgeFaces>& edges,
-                             const std::string& where) {
+void check_manifold_vertices(const Mesh& mesh, const EdgeFaceTable& edges, const std::string& where) {
   // corners (f, c) = 3 f + c; two corners at the same vertex join when their faces share an edge there
   const Eigen::Index num_faces = mesh.F.rows();
   UnionFind fans(static_cast<int>(3 * num_faces));
@@ -82,7 +126,7 @@ void check_manifold_vertices(const Mesh& mesh, const std::unordered_map<std::uin
     for (int c = 0; c < 3; ++c)
       for (int side : {1, 2}) {  // both edges at the corner (orientations may still disagree here)
         const int v = mesh.F(f, c), w = mesh.F(f, (c + side) % 3);
-        const EdgeFaces& e = edges.at(edge_key(v, w));
+        const EdgeFaces e = edges.at(v, w);
         if (e.count < 2) continue;
         const Eigen::Index g = e.face[0] == f ? e.face[1] : e.face[0];
         for (int d = 0; d < 3; ++d)
@@ -165,7 +209,7 @@ void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degene
       throw InvalidInputError(msg.str());
     }
   }
-  const auto edges = edge_faces(mesh, where);  // throws on a non-manifold edge
+  const EdgeFaceTable edges(mesh, where);  // throws on a non-manifold edge
   Eigen::Index degenerate = 0;
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
     if (!is_degenerate_face(mesh, f)) continue;
@@ -209,7 +253,7 @@ int connected_components(const Mesh& mesh, Eigen::VectorXi& vertex_component) {
 Eigen::Index orient_faces_consistently(Mesh& mesh, const std::string& where) {
   check_shape_and_indices(mesh, where);
   const Eigen::Index nf = mesh.F.rows();
-  const auto edges = edge_faces(mesh, where);
+  const EdgeFaceTable edges(mesh, where);
   // flip[f]: 0 keep, 1 flip, -1 not yet visited
   std::vector<signed char> flip(static_cast<size_t>(nf), -1);
   auto has_directed_edge = [&](Eigen::Index f, int a, int b) {
@@ -231,7 +275,7 @@ Eigen::Index orient_faces_consistently(Mesh& mesh, const std::string& where) {
       component.push_back(f);
       for (int c = 0; c < 3; ++c) {
         const int a = mesh.F(f, c), b = mesh.F(f, (c + 1) % 3);
-        const EdgeFaces& ef = edges.at(edge_key(a, b));
+        const EdgeFaces ef = edges.at(a, b);
         for (int j = 0; j < ef.count; ++j) {
           const Eigen::Index g = ef.face[j];
           if (g == f) continue;
