@@ -99,8 +99,11 @@ MatchResult match_prepared(PreparedShape&& src, PreparedShape&& dst, const Pipel
 
 MatchResult match(const Mesh& src, const Mesh& dst, const PipelineOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
-  validate_mesh(src, "source mesh");
-  validate_mesh(dst, "target mesh");
+  // Both checked before any work (prepare_shape checks again, but an invalid target must not
+  // wait for the source's preparation); side by side, the source's error first.
+  parallel_invoke(
+      resolve_threads(options.threads) >= 2, [&] { validate_mesh(src, "source mesh"); },
+      [&] { validate_mesh(dst, "target mesh"); });
   if (options.progress)
     options.progress("building geodesic solvers (" + to_string(options.geodesics) + "), sampling base vertices" +
                      (options.zoomout.final_size > 0 ? ", Laplace-Beltrami bases" : ""));
