@@ -162,3 +162,34 @@ TEST_CASE("a pair above proxy.max_vertices is matched through proxies: accurate,
   CHECK(err < 0.03);  // the bundled pair (this shape at 2562 vertices, no proxy) gets 0.008
   CHECK(r.timings.proxy > 0);
 }
+
+// Known failure: bug 8 in docs/robustness.md. A nearly flat open sheet loses its border and its
+// flat parts to the decimation (the quadric error sees no cost in moving within a plane), and
+// its map through proxies is wrong although the full-resolution map is exact (0.0000 with
+// proxy.max_vertices 0). [!shouldfail] keeps ctest green while the bug is open and turns red once
+// it is fixed: then drop the tag.
+TEST_CASE("bug 8: a bumpy flat sheet matched through proxies to its rigid copy", "[proxy][bug8][!shouldfail]") {
+  Mesh sheet = procedural::grid(60, 40, 1.5, 1.0);  // 2400 vertices
+  for (Eigen::Index v = 0; v < sheet.V.rows(); ++v) {  // a bump off the centre: no symmetry
+    const double x = sheet.V(v, 0) - 0.5, y = sheet.V(v, 1) - 0.4;
+    sheet.V(v, 2) = 0.15 * std::exp(-(x * x + y * y) / 0.02);
+  }
+  const Mesh moved = procedural::rigidly_moved(
+      sheet, Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix(), Eigen::Vector3d(1, 2, 3));
+  PipelineOptions o;
+  o.threads = 2;
+  o.num_samples = 200;
+  o.proxy.max_vertices = 1000;
+  o.proxy.vertices = 1000;
+  const MatchResult r = match(sheet, moved, o);
+  REQUIRE(r.src_proxy_vertices > 0);
+  const GeodesicSolver solver(moved);
+  GroundTruth every_10th;
+  for (int v = 0; v < sheet.num_vertices(); v += 10) {
+    every_10th.src.push_back(v);
+    every_10th.dst.push_back(v);
+  }
+  const double err = evaluate_map(r.map, every_10th, solver, surface_area(moved), 2).mean_direct;
+  WARN("bug 8: mean geodesic error through the proxies " << err << " (0 at full resolution)");
+  CHECK(err < 0.02);
+}
