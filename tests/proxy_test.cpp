@@ -15,6 +15,29 @@ double mean_edge_length(const Mesh& m) {
     for (int c = 0; c < 3; ++c) sum += (m.V.row(m.F(f, c)) - m.V.row(m.F(f, (c + 1) % 3))).norm();
   return sum / (3.0 * static_cast<double>(m.F.rows()));
 }
+
+// The pipeline on two threads and 200 samples, through proxies of `vertices` vertices for meshes
+// above `max_vertices`.
+MatchResult match_through_proxies(const Mesh& src, const Mesh& dst, int max_vertices, int vertices) {
+  PipelineOptions o;
+  o.threads = 2;
+  o.num_samples = 200;
+  o.proxy.max_vertices = max_vertices;
+  o.proxy.vertices = vertices;
+  return match(src, dst, o);
+}
+
+// Mean geodesic error (direct) of a map whose true image of vertex v is dst's vertex v, scored on
+// every 10th vertex: one geodesic row per scored vertex, so a subset keeps the tests fast.
+double mean_error_on_every_10th(const VertexMap& map, const Mesh& dst) {
+  const GeodesicSolver solver(dst);
+  GroundTruth every_10th;
+  for (int v = 0; v < static_cast<int>(map.size()); v += 10) {
+    every_10th.src.push_back(v);
+    every_10th.dst.push_back(v);
+  }
+  return evaluate_map(map, every_10th, solver, surface_area(dst), 2).mean_direct;
+}
 }  // namespace
 
 TEST_CASE("closest_point_barycentric: inside, on an edge, at a corner", "[proxy]") {
@@ -133,12 +156,7 @@ TEST_CASE("a pair above proxy.max_vertices is matched through proxies: accurate,
           "[proxy][pipeline]") {
   const Mesh a = procedural::creature(5, 0.3, -0.2, 0.2);  // 10242 vertices
   const Mesh b = procedural::creature(5, -0.7, 0.6, -0.5);
-  PipelineOptions o;
-  o.threads = 2;
-  o.num_samples = 200;
-  o.proxy.max_vertices = 5000;
-  o.proxy.vertices = 2500;
-  const MatchResult r = match(a, b, o);
+  const MatchResult r = match_through_proxies(a, b, 5000, 2500);
   REQUIRE(r.map.size() == a.num_vertices());
   CHECK(r.src_proxy_vertices >= 2500);
   CHECK(r.src_proxy_vertices < 2600);
@@ -150,14 +168,7 @@ TEST_CASE("a pair above proxy.max_vertices is matched through proxies: accurate,
     CHECK(r.base_src[i] < a.num_vertices());
     CHECK(r.base_dst[i] < b.num_vertices());
   }
-  const GeodesicSolver solver(b);
-  GroundTruth every_10th;  // one geodesic row per scored vertex: a subset keeps the test fast
-  for (int v = 0; v < a.num_vertices(); v += 10) {
-    every_10th.src.push_back(v);
-    every_10th.dst.push_back(v);
-  }
-  const Evaluation ev = evaluate_map(r.map, every_10th, solver, surface_area(b), 2);
-  const double err = ev.mean_direct;
+  const double err = mean_error_on_every_10th(r.map, b);
   INFO("mean geodesic error through the proxies " << err);
   CHECK(err < 0.03);  // the bundled pair (this shape at 2562 vertices, no proxy) gets 0.008
   CHECK(r.timings.proxy > 0);
@@ -176,20 +187,9 @@ TEST_CASE("bug 8: a bumpy flat sheet matched through proxies to its rigid copy",
   }
   const Mesh moved = procedural::rigidly_moved(
       sheet, Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix(), Eigen::Vector3d(1, 2, 3));
-  PipelineOptions o;
-  o.threads = 2;
-  o.num_samples = 200;
-  o.proxy.max_vertices = 1000;
-  o.proxy.vertices = 1000;
-  const MatchResult r = match(sheet, moved, o);
+  const MatchResult r = match_through_proxies(sheet, moved, 1000, 1000);
   REQUIRE(r.src_proxy_vertices > 0);
-  const GeodesicSolver solver(moved);
-  GroundTruth every_10th;
-  for (int v = 0; v < sheet.num_vertices(); v += 10) {
-    every_10th.src.push_back(v);
-    every_10th.dst.push_back(v);
-  }
-  const double err = evaluate_map(r.map, every_10th, solver, surface_area(moved), 2).mean_direct;
+  const double err = mean_error_on_every_10th(r.map, moved);
   WARN("bug 8: mean geodesic error through the proxies " << err << " (0 at full resolution)");
   CHECK(err < 0.02);
 }
