@@ -18,3 +18,8 @@ target_compile_options(bench_heat_geodesics PRIVATE -Wall -Wextra)
 add_executable(probe_map_choice probe_map_choice.cpp)
 target_link_libraries(probe_map_choice PRIVATE spectral_corr::spectral_corr)
 target_compile_options(probe_map_choice PRIVATE -Wall -Wextra)
+
+# Experiment: why a human pair comes out flipped (the truth's consistency, the source's self-maps).
+add_executable(probe_flip_anatomy probe_flip_anatomy.cpp)
+target_link_libraries(probe_flip_anatomy PRIVATE spectral_corr::spectral_corr)
+target_compile_options(probe_flip_anatomy PRIVATE -Wall -Wextra)
