@@ -63,6 +63,10 @@ inline void add_method_options(CLI::App& app, sc::PipelineOptions& o) {
   app.add_option("--symmetry-maps", o.symmetry.max_self_maps,
                  "source self-maps (intrinsic symmetries) composed with the best solution as extra hypotheses (0 = off)")
       ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--opposite-rounds", o.symmetry.opposite_rounds,
+                 "rounds cleaning the most consistent solution towards the other orientation: its twin, right where "
+                 "it was flipped, is a hypothesis too (0 = off)")
+      ->check(CLI::Range(0, 20))->capture_default_str();
   app.add_option("--self-alignments", o.symmetry.self_alignments,
                  "self-alignment hypotheses solved to find the source's self-maps")
       ->check(CLI::Range(1, 47))->capture_default_str();

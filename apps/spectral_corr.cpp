@@ -56,8 +56,9 @@ void describe_app(CLI::App& app, CliArgs& a) {
 std::string hypothesis_line(const sc::HypothesisReport& h, bool chosen, size_t number) {
   std::ostringstream s;
   s << "  hypothesis " << number << (chosen ? " (chosen)" : "")
-    << (h.symmetry_composed ? ": symmetry composition (" + std::to_string(h.symmetry_seeds) + " seeds)"
-                            : ": chamfer " + fixed(h.chamfer, 4) + (h.mirror ? " mirror" : ""))
+    << (h.symmetry_composed      ? ": symmetry composition (" + std::to_string(h.symmetry_seeds) + " seeds)"
+        : h.opposite_orientation ? ": the most consistent one cleaned towards the other orientation"
+                                 : ": chamfer " + fixed(h.chamfer, 4) + (h.mirror ? " mirror" : ""))
     << ", |P| " << h.solve.candidates << ", nnz(M) " << h.solve.nonzeros << " ("
     << fixed(100.0 * h.solve.nonzeros / double(h.solve.candidates * h.solve.candidates), 1)
     << "%), Lanczos restarts " << h.solve.eigen_iterations << ", matched " << h.solve.matched

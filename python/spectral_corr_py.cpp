@@ -84,6 +84,7 @@ const NumberOption<int> int_options[] = {
     {"orient_rounds", [](O& o) -> int& { return o.reassignment.orientation_rounds; }, 0, 20},
     {"improve_hypotheses", [](O& o) -> int& { return o.reassignment.hypotheses; }, 0, 48},
     {"symmetry_maps", [](O& o) -> int& { return o.symmetry.max_self_maps; }, 0, 20},
+    {"opposite_rounds", [](O& o) -> int& { return o.symmetry.opposite_rounds; }, 0, 20},
     {"self_alignments", [](O& o) -> int& { return o.symmetry.self_alignments; }, 1, 47},
     {"refine", [](O& o) -> int& { return o.refinement.iterations; }, 0, 20},
     {"refine_neighbours", [](O& o) -> int& { return o.refinement.neighbours; }, 3, 1000},
@@ -294,6 +295,7 @@ nb::dict hypothesis_dict(const sc::HypothesisReport& h) {
   d["mirror"] = h.mirror;
   d["symmetry_composed"] = h.symmetry_composed;
   d["symmetry_seeds"] = h.symmetry_seeds;
+  d["opposite_orientation"] = h.opposite_orientation;
   d["reassignments"] = h.reassignments;
   d["orientation_rounds"] = h.orientation_rounds;
   d["candidates"] = h.solve.candidates;

@@ -41,6 +41,7 @@ std::string describe_options(const PipelineOptions& o) {
          " self_alignments=" + std::to_string(o.symmetry.self_alignments) +
          " min_displacement=" + num(o.symmetry.min_mean_displacement) +
          " min_seeds=" + std::to_string(o.symmetry.min_seeds) +
+         " opposite_rounds=" + std::to_string(o.symmetry.opposite_rounds) +
          " prefer_orientation=" + flag(o.selection.prefer_orientation_preserving) +
          " select_factor=" + num(o.selection.consistency_factor) +
          " verify=" + std::to_string(o.verification.max_candidates) + ":" + num(o.verification.consistency_band) +

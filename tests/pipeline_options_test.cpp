@@ -47,6 +47,7 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"symmetry.self_alignments", [](PipelineOptions& o) { o.symmetry.self_alignments = 4; }},
       {"symmetry.min_mean_displacement", [](PipelineOptions& o) { o.symmetry.min_mean_displacement = 3.0; }},
       {"symmetry.min_seeds", [](PipelineOptions& o) { o.symmetry.min_seeds = 8; }},
+      {"symmetry.opposite_rounds", [](PipelineOptions& o) { o.symmetry.opposite_rounds = 1; }},
       {"selection.prefer_orientation_preserving",
        [](PipelineOptions& o) { o.selection.prefer_orientation_preserving = false; }},
       {"selection.consistency_factor", [](PipelineOptions& o) { o.selection.consistency_factor = 1.5; }},
@@ -120,6 +121,7 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(symmetry.self_alignments);
   SC_COMPARE(symmetry.min_mean_displacement);
   SC_COMPARE(symmetry.min_seeds);
+  SC_COMPARE(symmetry.opposite_rounds);
   SC_COMPARE(selection.prefer_orientation_preserving);
   SC_COMPARE(selection.consistency_factor);
   SC_COMPARE(refinement.iterations);
@@ -173,7 +175,7 @@ TEST_CASE("paper_options sets exactly the paper's switches", "[pipeline_options]
   const PipelineOptions d, p = paper_options();
   const std::set<std::string> expected = {"affinity.neighbourhood_factor", "geodesic_scale",
                                           "hypotheses",                   "reassignment.rounds",
-                                          "reassignment.orientation_rounds", "symmetry.max_self_maps",
+                                          "reassignment.orientation_rounds", "symmetry.max_self_maps", "symmetry.opposite_rounds",
                                           "selection.prefer_orientation_preserving", "refinement.iterations",
                                           "zoomout.final_size", "flip_free.enabled",
                                           "verification.max_candidates"};
@@ -184,6 +186,7 @@ TEST_CASE("paper_options sets exactly the paper's switches", "[pipeline_options]
   CHECK(p.reassignment.rounds == 0);
   CHECK(p.reassignment.orientation_rounds == 0);
   CHECK(p.symmetry.max_self_maps == 0);
+  CHECK(p.symmetry.opposite_rounds == 0);
   CHECK_FALSE(p.selection.prefer_orientation_preserving);
   CHECK(p.refinement.iterations == 0);
   CHECK_FALSE(p.flip_free.enabled);

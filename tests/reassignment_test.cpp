@@ -200,3 +200,41 @@ TEST_CASE("improve_by_orientation on a mixed map raises |orientation| and never 
   CHECK(out.rounds_kept >= 1);
   CHECK(std::abs(out.solution.score.orientation) > 0.9);
 }
+
+TEST_CASE("clean_towards_orientation turns a mixed map into the clean map of either orientation", "[reassignment]") {
+  // The mixed map of the test above (the identity on the upper part of a mirror-symmetric shape,
+  // the mirror map on the lower part): cleaned towards +1 it must become the identity, towards
+  // -1 the mirror map, whichever part is the majority. This is the pipeline's twin of the other
+  // orientation (symmetry.opposite_rounds) on a shape where both twins are known.
+  const OwnedShape s = sc_test::make_shape(sc_test::symmetric_blob(3), sc_test::first_vertices(42));
+  const double radius = sc_test::mean_spacing(s.D);
+  const std::vector<int> sigma = sc_test::mirror_on_base(s);
+  const AffinityParameters params = resolve_affinity(AffinityOptions{}, radius);
+  const SampledShape A = s.view();
+  BaseAssignment mixed;
+  for (int i = 0; i < A.num_base(); ++i) {
+    mixed.src.push_back(i);
+    mixed.dst.push_back(s.mesh.V(s.base[static_cast<size_t>(i)], 1) < -0.2 ? sigma[static_cast<size_t>(i)] : i);
+  }
+  const SpectralSolution seed = as_solution(mixed, A, A, params, s.unit());
+  REQUIRE(std::abs(seed.score.orientation) < 0.9);
+  for (const double sign : {1.0, -1.0}) {
+    const ImprovedSolution out = clean_towards_orientation(seed, A, A, params, CandidateOptions{}, SolveOptions{},
+                                                           ReassignmentOptions{}, sign, 3, s.unit());
+    const BaseAssignment& a = out.solution.assignment;
+    int as_expected = 0;
+    for (int q = 0; q < a.size(); ++q)
+      as_expected += a.dst[q] == (sign > 0 ? a.src[q] : sigma[static_cast<size_t>(a.src[q])]);
+    INFO("sign " << sign << ": seed orientation " << seed.score.orientation << ", result " << out.solution.score.orientation
+                 << ", " << as_expected << " of " << a.size() << " pairs as expected, of " << A.num_base());
+    CHECK(sign * out.solution.score.orientation > 0.9);
+    CHECK(as_expected >= 0.9 * A.num_base());
+  }
+  SECTION("no round: plain reassignment of the seed") {
+    const ImprovedSolution out = clean_towards_orientation(seed, A, A, params, CandidateOptions{}, SolveOptions{},
+                                                           ReassignmentOptions{}, 1.0, 0, s.unit());
+    const ImprovedSolution plain =
+        improve_by_reassignment(seed, A, A, params, CandidateOptions{}, SolveOptions{}, ReassignmentOptions{}, s.unit());
+    CHECK(same_assignment(out.solution.assignment, plain.solution.assignment));
+  }
+}

@@ -97,6 +97,7 @@ inline PipelineOptions paper_options(PipelineOptions base = {}) {
   base.reassignment.rounds = 0;
   base.reassignment.orientation_rounds = 0;
   base.symmetry.max_self_maps = 0;
+  base.symmetry.opposite_rounds = 0;
   base.selection.prefer_orientation_preserving = false;
   base.refinement.iterations = 0;
   base.zoomout.final_size = 0;
@@ -124,7 +125,9 @@ struct StageTimings {
 struct HypothesisReport {
   double chamfer = 0;              ///< alignment error in normalized units (NaN for a composed one)
   bool mirror = false;             ///< PCA-frame reflection
-  bool symmetry_composed = false;  ///< seeded by the best solution composed with a source self-map
+  bool symmetry_composed = false;  ///< seeded by the best solution (or its twin) composed with a source self-map
+  /// the most consistent solution cleaned towards the other orientation (clean_towards_orientation)
+  bool opposite_orientation = false;
   int symmetry_seeds = 0;          ///< source base vertices seeded through the self-map (composed ones)
   int reassignments = 0;           ///< kept rounds of plain reassignment
   int orientation_rounds = 0;      ///< kept rounds of orientation-filtered reassignment
@@ -416,22 +419,41 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     });
   solve_batch(sets, reports, o.reassignment.hypotheses);
 
-  // 4. Compose the most consistent solution with the source's self-maps (symmetry.h).
+  // 4. The most consistent solution's twin of the other orientation (reassignment.h), then the
+  // compositions of both with the source's self-maps (symmetry.h).
+  std::vector<BaseAssignment> composed_from{solutions[most_consistent(scores())].assignment};
+  if (o.symmetry.opposite_rounds > 0) {
+    say("cleaning the most consistent solution towards the other orientation");
+    const size_t best = most_consistent(scores());
+    const double opposite = out.hypotheses[best].score.orientation >= 0 ? -1.0 : 1.0;
+    ImprovedSolution twin = clean_towards_orientation(solutions[best], src_shape, dst_shape, params, o.candidates,
+                                                      o.solve, o.reassignment, opposite, o.symmetry.opposite_rounds,
+                                                      src_unit);
+    HypothesisReport report;
+    report.chamfer = std::numeric_limits<double>::quiet_NaN();  // not from an alignment
+    report.opposite_orientation = true;
+    report.reassignments = twin.rounds_kept;
+    report.solve = twin.solution.stats;
+    report.score = twin.solution.score;
+    out.hypotheses.push_back(report);
+    composed_from.push_back(twin.solution.assignment);
+    solutions.push_back(std::move(twin.solution));
+  }
   if (o.symmetry.max_self_maps > 0) {
     say("symmetry test: composing with the source's intrinsic self-maps");
     const std::vector<SelfMap> self_maps = self_maps_found.get();
-    const BaseAssignment phi = solutions[most_consistent(scores())].assignment;
     sets.clear();
     reports.clear();
-    for (ComposedCandidates& c : composed_candidates(phi, self_maps, E.dst_distances, out.num_src_samples,
-                                                     o.candidates.k, o.symmetry)) {
-      HypothesisReport report;
-      report.chamfer = std::numeric_limits<double>::quiet_NaN();  // not from an alignment
-      report.symmetry_composed = true;
-      report.symmetry_seeds = c.seeds;
-      reports.push_back(report);
-      sets.push_back(std::move(c.candidates));
-    }
+    for (const BaseAssignment& phi : composed_from)
+      for (ComposedCandidates& c : composed_candidates(phi, self_maps, E.dst_distances, out.num_src_samples,
+                                                       o.candidates.k, o.symmetry)) {
+        HypothesisReport report;
+        report.chamfer = std::numeric_limits<double>::quiet_NaN();  // not from an alignment
+        report.symmetry_composed = true;
+        report.symmetry_seeds = c.seeds;
+        reports.push_back(report);
+        sets.push_back(std::move(c.candidates));
+      }
     solve_batch(sets, reports, 0);  // each composition is a candidate in its own right
   }
 

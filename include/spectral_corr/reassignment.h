@@ -147,6 +147,33 @@ inline ImprovedSolution improve_by_orientation(SpectralSolution seed, const Samp
   return out;
 }
 
+/// \brief The solution's twin of the other orientation: \p rounds orientation-filtered rounds
+/// that keep only candidates agreeing with orientation \p sign (+1 preserving, -1 reversing),
+/// each round taken whatever its score, then plain reassignment (improve_by_reassignment).
+///
+/// A human map is often right on some parts and flipped on others (FAUST: the limbs swapped
+/// left/right, the trunk turned front to back), and its orientation vote is the balance of the
+/// two. improve_by_orientation() cleans towards the majority; cleaned towards the minority, the
+/// map is re-solved on the other parts' terms, and that is often the true map (measured on the 17
+/// wrong FAUST 5k maps: bench/results/flip_anatomy_2026-12-18.md). The selection and the
+/// verification then judge it like any other solution.
+/// \param seed  the solution to start from (A → B), at least 3 pairs for a round to run
+inline ImprovedSolution clean_towards_orientation(SpectralSolution seed, const SampledShape& A,
+                                                  const SampledShape& B, const AffinityParameters& params,
+                                                  const CandidateOptions& candidates, const SolveOptions& solve,
+                                                  const ReassignmentOptions& options, double sign, int rounds,
+                                                  double length_unit) {
+  SpectralSolution current = std::move(seed);
+  for (int round = 0; round < rounds && current.assignment.size() >= 3; ++round) {
+    const OrientationAgreement agrees(current.assignment, A, B, sign, solve.orientation.neighbours);
+    const CandidateSet Q = candidates_from_assignment(current.assignment, A.base_distances, B.base_distances,
+                                                      params, candidates, agrees);
+    if (Q.size() == 0) break;
+    current = solve_candidates(Q, A, B, params, solve, length_unit);
+  }
+  return improve_by_reassignment(std::move(current), A, B, params, candidates, solve, options, length_unit);
+}
+
 /// A hypothesis solved and improved: the solution and the rounds each improvement kept.
 struct ImprovedHypothesis {
   SpectralSolution solution;

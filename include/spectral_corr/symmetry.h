@@ -36,6 +36,10 @@ struct SymmetryOptions {
   /// A composed candidate set is tried only if at least this many source base vertices could be
   /// seeded (sigma(i) matched by phi); fewer cannot support a spectral solve.
   int min_seeds = 4;
+  /// The most consistent solution is also cleaned towards the orientation opposite to its vote
+  /// in this many orientation-filtered rounds (clean_towards_orientation, reassignment.h); the
+  /// result is a hypothesis of its own and is composed with the self-maps too (0 = off).
+  int opposite_rounds = 3;
 };
 
 /// A self-map of the source's base vertices with its consistency score.
