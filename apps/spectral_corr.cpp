@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <sstream>
@@ -24,7 +25,7 @@ using namespace sc_cli;
 
 // What the CLI adds to the library's options: files and output verbosity.
 struct CliArgs {
-  std::string src, dst, map_path, base_map_path, viz_prefix;
+  std::string src, dst, map_path, base_map_path, viz_prefix, hypothesis_dir;
   bool paper = false, quiet = false, verbose = false;
 };
 
@@ -37,6 +38,9 @@ void add_file_options(CLI::App& app, CliArgs& a) {
   app.add_option("--base-map", a.base_map_path, "also write the sparse base map: 'src dst score' per line");
   app.add_option("--viz", a.viz_prefix,
                  "write PREFIX_src.ply and PREFIX_dst.ply colored through the map (open in MeshLab)");
+  app.add_option("--hypothesis-maps", a.hypothesis_dir,
+                 "diagnostics: also write every hypothesis' dense map (as the verification screens it) to "
+                 "DIR/hypothesis_<n>.txt, n as in -v; DIR is created; the map is unchanged");
 }
 
 void describe_app(CLI::App& app, CliArgs& a) {
@@ -51,6 +55,10 @@ void describe_app(CLI::App& app, CliArgs& a) {
       "Exit status: 0 success, 2 usage error, 3 bad input (unreadable/invalid mesh), 4 numerical failure,\n"
       "             5 cannot write the output, 1 internal error.\n"
       "Example: spectral_corr cat0.off cat1.off -o cat0-cat1.map --base-map cat0-cat1.base");
+}
+
+std::string hypothesis_path(const CliArgs& a, size_t number) {
+  return (std::filesystem::path(a.hypothesis_dir) / ("hypothesis_" + std::to_string(number) + ".txt")).string();
 }
 
 std::string hypothesis_line(const sc::HypothesisReport& h, bool chosen, size_t number) {
@@ -117,6 +125,15 @@ void write_outputs(const CliArgs& a, const sc::Mesh& src, const sc::Mesh& dst, c
     sc::write_mesh(a.viz_prefix + "_src.ply", src, colors);
     sc::write_mesh(a.viz_prefix + "_dst.ply", dst, sc::transfer_colors(colors, r.map, dst));
   }
+  for (size_t h = 0; h < r.hypothesis_maps.size(); ++h) {
+    std::vector<std::string> lines = header;
+    const sc::CandidateScore& score = r.hypothesis_map_scores[h];
+    lines.push_back(hypothesis_line(r.hypotheses[h], static_cast<int>(h) == r.chosen_hypothesis, h + 1).substr(2));
+    lines.back().pop_back();  // its newline
+    lines.push_back("screened: dense residual " + fixed(score.residual, 5) + ", orientation ratio " +
+                    fixed(score.orientation_ratio, 3));
+    sc::write_vertex_map(hypothesis_path(a, h + 1), r.hypothesis_maps[h], lines);
+  }
 }
 
 
@@ -131,6 +148,13 @@ int run(const CliArgs& a, sc::PipelineOptions o) {
     sc::check_writable(a.map_path);
     if (!a.base_map_path.empty()) sc::check_writable(a.base_map_path);
     if (!a.viz_prefix.empty()) sc::check_writable(a.viz_prefix + "_src.ply");
+    if (!a.hypothesis_dir.empty()) {
+      std::error_code ec;
+      std::filesystem::create_directories(a.hypothesis_dir, ec);
+      if (ec) throw sc::IoError("cannot create directory " + a.hypothesis_dir + ": " + ec.message());
+      sc::check_writable(hypothesis_path(a, 1));
+      o.keep_hypothesis_maps = true;
+    }
     stage = kBadInput;
     // The two files side by side when threads allow (0.3 s of a 52k-vertex pair); on two
     // errors the source's is reported.

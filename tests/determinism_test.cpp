@@ -88,3 +88,28 @@ TEST_CASE("determinism also holds for the exact geodesics and the paper mode", "
     CHECK(maps[0] == maps[1]);
   }
 }
+
+TEST_CASE("--hypothesis-maps writes one map per hypothesis and leaves the map byte-identical", "[cli][determinism]") {
+  SC_REQUIRE_CLI();
+  TempDir dir;
+  const std::string src = dir / "tube_a.off", dst = dir / "tube_b.off";
+  sc::write_mesh(src, sc::procedural::articulated_tube(30, 20, 0.3, -0.4));
+  sc::write_mesh(dst, sc::procedural::articulated_tube(30, 20, -0.5, 0.6));
+  require_success({src, dst, "-q", "-n", "120", "-o", dir / "plain.map"});
+  const std::string hyp = dir / "hyp/nested";  // created, parents too
+  require_success({src, dst, "-q", "-n", "120", "-o", dir / "kept.map", "--hypothesis-maps", hyp});
+  CHECK(read_file(dir / "plain.map") == read_file(dir / "kept.map"));
+  int written = 0;
+  for (int n = 1; fs::exists(fs::path(hyp) / ("hypothesis_" + std::to_string(n) + ".txt")); ++n) ++written;
+  INFO(written << " hypothesis maps");
+  CHECK(written >= 8);  // the alignment hypotheses at least
+  const std::string first = read_file(fs::path(hyp) / "hypothesis_1.txt");
+  CHECK(first.find("# hypothesis 1") != std::string::npos);
+  CHECK(first.find("screened: dense residual") != std::string::npos);
+  // as many map lines as the source has vertices, after the comment lines
+  size_t lines = 0;
+  std::istringstream in(first);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty() && line[0] != '#') ++lines;
+  CHECK(static_cast<Eigen::Index>(lines) == sc::read_mesh(src).num_vertices());
+}

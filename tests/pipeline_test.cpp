@@ -137,6 +137,39 @@ TEST_CASE("prepare_shape + match_prepared gives match()'s result, and a prepared
   CHECK((match_prepared(std::move(A2), std::move(B2), o).map.array() == whole.map.array()).all());
 }
 
+TEST_CASE("keep_hypothesis_maps: every solution's screened map, the verification's scores, the same map",
+          "[pipeline]") {
+  const Mesh a = procedural::articulated_blob(4, 0.2, -0.1);  // the two poses of the test above
+  const Mesh b = procedural::articulated_blob(4, -0.9, 0.8);
+  PipelineOptions o = small_options();
+  const MatchResult plain = match(a, b, o);
+  CHECK(plain.hypothesis_maps.empty());
+  o.keep_hypothesis_maps = true;
+  const MatchResult kept = match(a, b, o);
+  CHECK((kept.map.array() == plain.map.array()).all());  // diagnostics only
+  CHECK(kept.chosen_hypothesis == plain.chosen_hypothesis);
+  REQUIRE(kept.hypothesis_maps.size() == kept.hypotheses.size());
+  REQUIRE(kept.hypothesis_map_scores.size() == kept.hypotheses.size());
+  for (const VertexMap& m : kept.hypothesis_maps) {
+    REQUIRE(m.size() == a.num_vertices());
+    CHECK(m.minCoeff() >= 0);
+    CHECK(m.maxCoeff() < b.num_vertices());
+  }
+  // the solutions the verification judged have the scores it gave them
+  REQUIRE(!kept.verified.empty());
+  for (const auto& v : kept.verified) {
+    CHECK(kept.hypothesis_map_scores[v.hypothesis].residual == Approx(v.score.residual).epsilon(1e-12));
+    CHECK(kept.hypothesis_map_scores[v.hypothesis].orientation_ratio ==
+          Approx(v.score.orientation_ratio).epsilon(1e-12));
+  }
+  // the chosen solution's screened map is close to the truth (the identity of the blob's vertices)
+  CHECK(mean_identity_error(b, kept.hypothesis_maps[kept.chosen_hypothesis]) < 0.06);
+  // and the option does not enter the map's header line
+  PipelineOptions d;
+  d.keep_hypothesis_maps = true;
+  CHECK(describe_options(d) == describe_options(PipelineOptions{}));
+}
+
 TEST_CASE("prepare_shape: the per-shape results, and clear errors", "[pipeline][prepared]") {
   const Mesh a = procedural::articulated_blob(3, 0.3, -0.2);
   PipelineOptions o = small_options();

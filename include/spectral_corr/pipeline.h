@@ -84,6 +84,10 @@ struct PipelineOptions {
   /// (proxy.h; prepare_shape() and match(), not the *_with() functions over a caller's solver).
   ProxyOptions proxy;
   int threads = 0;  ///< worker threads for every stage (0 = hardware concurrency); results do not depend on it
+  /// Diagnostics: keep every solution's dense map after the verification's screening ZoomOut,
+  /// with its verification score (MatchResult::hypothesis_maps); costs one screening per solution
+  /// and does not change the map. Needs the spectral refinement on (zoomout.final_size > 0).
+  bool keep_hypothesis_maps = false;
   ProgressFn progress;  ///< called with a short line at the start of each stage; may be empty
 };
 
@@ -159,6 +163,11 @@ struct MatchResult {
     CandidateScore score;  ///< of its dense map after the screening ZoomOut
   };
   std::vector<VerifiedSolution> verified;
+  /// With PipelineOptions::keep_hypothesis_maps: one dense map per hypothesis (same order), made
+  /// as the verification makes its candidates' (anchors → dense map → screening ZoomOut), over
+  /// the given meshes, and its verification score; empty otherwise.
+  std::vector<VertexMap> hypothesis_maps;
+  std::vector<CandidateScore> hypothesis_map_scores;
   StageTimings timings;
   std::vector<std::string> warnings;
 };
@@ -468,6 +477,16 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   // 5b. Dense verification of the solutions nearly as consistent as the chosen one
   // (verification.h), by the criterion of the flip-free step, whose energy it shares.
   t0 = clock::now();
+  auto dense_seeds = [&](const std::vector<size_t>& which) {
+    std::vector<VertexMap> seeds;
+    for (size_t h : which) {
+      const BaseAssignment& a = solutions[h].assignment;
+      const MatchedAnchors anchors =
+          matched_anchors(a.src, a.dst, S.base_vertices, S.distances, T.base_vertices, T.distances, E.scale);
+      seeds.push_back(dense_map(anchors.src_rows, anchors.dst_rows, T.radius * E.scale, o.dense, threads));
+    }
+    return seeds;
+  };
   if (spectral && o.verification.max_candidates > 1) {
     std::vector<BaseAssignment> assignments;
     for (const SpectralSolution& s : solutions) assignments.push_back(s.assignment);
@@ -475,20 +494,26 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     if (verified.size() > 1) {
       say("verifying " + std::to_string(verified.size()) + " solutions densely");
       try {
-        std::vector<VertexMap> seeds;
-        for (size_t h : verified) {
-          const BaseAssignment& a = solutions[h].assignment;
-          const MatchedAnchors anchors =
-              matched_anchors(a.src, a.dst, S.base_vertices, S.distances, T.base_vertices, T.distances, E.scale);
-          seeds.push_back(dense_map(anchors.src_rows, anchors.dst_rows, T.radius * E.scale, o.dense, threads));
-        }
-        const Verification v = verify_maps(energy.get(), src.basis, dst.basis, seeds, o.verification, threads);
+        const Verification v = verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(verified),
+                                           o.verification, threads);
         for (size_t c = 0; c < verified.size(); ++c)
           out.verified.push_back({static_cast<int>(verified[c]), v.choice.scores[c]});
         chosen = verified[v.chosen];
       } catch (const std::exception& e) {  // a second opinion: the selection's choice stands
         out.warnings.push_back(std::string("dense verification skipped: ") + e.what());
       }
+    }
+  }
+  if (energy.valid() && o.keep_hypothesis_maps) {  // diagnostics; the choice above stands
+    say("screening every solution's dense map (diagnostics)");
+    std::vector<size_t> all(solutions.size());
+    std::iota(all.begin(), all.end(), size_t(0));
+    try {
+      Verification v = verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(all), o.verification, threads);
+      out.hypothesis_maps = std::move(v.screened);
+      out.hypothesis_map_scores = std::move(v.choice.scores);
+    } catch (const std::exception& e) {
+      out.warnings.push_back(std::string("hypothesis maps not kept: ") + e.what());
     }
   }
   out.chosen_hypothesis = static_cast<int>(chosen);
@@ -536,6 +561,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     t0 = clock::now();
     say("lifting the map to full resolution");
     out.map = lift_map(out.map, src.mesh, src.proxy, dst.mesh, dst.proxy, threads);
+    for (VertexMap& m : out.hypothesis_maps) m = lift_map(m, src.mesh, src.proxy, dst.mesh, dst.proxy, threads);
     auto original = [](const ProxyLift& lift, std::vector<int>& ids) {
       if (!lift.empty())
         for (int& v : ids) v = lift.original(v);

@@ -87,6 +87,7 @@ inline std::vector<size_t> verification_candidates(const std::vector<SolutionSco
 struct Verification {
   size_t chosen = 0;   ///< index into the seed maps (0: the selection's choice stands)
   MapChoice choice;    ///< the scores of the screened maps
+  std::vector<VertexMap> screened;  ///< the seed maps after the screening ZoomOut
 };
 
 /// \brief Refine each seed map by options.screening's ZoomOut, then choose_map among the refined
@@ -110,6 +111,7 @@ inline Verification verify_maps(const FunctionalMapEnergy& energy, const Laplace
   Verification out;
   out.choice = choose_map(energy, src, dst, screened, options.margin);
   out.chosen = out.choice.chosen;
+  out.screened = std::move(screened);
   return out;
 }
 

@@ -13,7 +13,7 @@ from spectral_corr import _core
 from conftest import DATA
 
 # flags of the CLI that are not options of the method (files, output, verbosity)
-NOT_OPTIONS = {"help", "output", "base-map", "viz", "quiet", "verbose", "version"}
+NOT_OPTIONS = {"help", "output", "base-map", "viz", "hypothesis-maps", "quiet", "verbose", "version"}
 FLAG_LINE = re.compile(
     r"^\s+(?:-\w,)?--(?P<name>[\w-]+)(?: (?P<type>INT|UINT|FLOAT|[\w|-]+))?"
     r"(?::(?:INT|FLOAT) in \[(?P<lo>[^ ]+) - (?P<hi>[^\]]+)\])?(?:=(?P<default>\S+))?"
