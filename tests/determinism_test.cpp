@@ -32,14 +32,24 @@ void require_success(const std::vector<std::string>& args) {
   REQUIRE(r.ok());
 }
 
+/// The generated pair every test here matches: a bent tube in two poses, written into \p dir.
+struct TubePair {
+  std::string src, dst;
+};
+TubePair write_tube_pair(const TempDir& dir, int rings, int segments) {
+  TubePair p{dir / "tube_a.off", dir / "tube_b.off"};
+  sc::write_mesh(p.src, sc::procedural::articulated_tube(rings, segments, 0.3, -0.4));
+  sc::write_mesh(p.dst, sc::procedural::articulated_tube(rings, segments, -0.5, 0.6));
+  return p;
+}
+
 }  // namespace
 
 TEST_CASE("same inputs and seed give a byte-identical map across runs and thread counts", "[cli][determinism]") {
   SC_REQUIRE_CLI();
   TempDir dir;
-  const std::string src = dir / "tube_a.off", dst = dir / "tube_b.off";
-  sc::write_mesh(src, sc::procedural::articulated_tube(30, 20, 0.3, -0.4));
-  sc::write_mesh(dst, sc::procedural::articulated_tube(30, 20, -0.5, 0.6));
+  const TubePair tubes = write_tube_pair(dir, 30, 20);
+  const std::string &src = tubes.src, &dst = tubes.dst;
   const std::vector<std::string> common = {src, dst, "-q", "-n", "120"};
 
   auto run = [&](const std::string& name, const std::vector<std::string>& extra) {
@@ -70,9 +80,8 @@ TEST_CASE("same inputs and seed give a byte-identical map across runs and thread
 TEST_CASE("determinism also holds for the exact geodesics and the paper mode", "[cli][determinism]") {
   SC_REQUIRE_CLI();
   TempDir dir;
-  const std::string src = dir / "tube_a.off", dst = dir / "tube_b.off";
-  sc::write_mesh(src, sc::procedural::articulated_tube(16, 10, 0.3, -0.4));
-  sc::write_mesh(dst, sc::procedural::articulated_tube(16, 10, -0.5, 0.6));
+  const TubePair tubes = write_tube_pair(dir, 16, 10);
+  const std::string &src = tubes.src, &dst = tubes.dst;
   for (const std::vector<std::string>& variant :
        {std::vector<std::string>{"-g", "exact"}, std::vector<std::string>{"--paper"},
         std::vector<std::string>{"-g", "heat-direct", "--neighbourhood", "3"}}) {
@@ -92,9 +101,8 @@ TEST_CASE("determinism also holds for the exact geodesics and the paper mode", "
 TEST_CASE("--hypothesis-maps writes one map per hypothesis and leaves the map byte-identical", "[cli][determinism]") {
   SC_REQUIRE_CLI();
   TempDir dir;
-  const std::string src = dir / "tube_a.off", dst = dir / "tube_b.off";
-  sc::write_mesh(src, sc::procedural::articulated_tube(30, 20, 0.3, -0.4));
-  sc::write_mesh(dst, sc::procedural::articulated_tube(30, 20, -0.5, 0.6));
+  const TubePair tubes = write_tube_pair(dir, 30, 20);
+  const std::string &src = tubes.src, &dst = tubes.dst;
   require_success({src, dst, "-q", "-n", "120", "-o", dir / "plain.map"});
   const std::string hyp = dir / "hyp/nested";  // created, parents too
   require_success({src, dst, "-q", "-n", "120", "-o", dir / "kept.map", "--hypothesis-maps", hyp});
