@@ -97,6 +97,11 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
   app.add_option("--verify-size", o.verification.screening.final_size,
                  "basis size of the short ZoomOut each verified solution is judged after")
       ->check(CLI::Range(2, 1000))->capture_default_str();
+  app.add_option("--verify-residual-size", o.verification.residual_size,
+                 "eigenfunctions the verified solutions' residual is measured in (0 = the flip-free "
+                 "criterion's 30; above --verify-size it judges the functions a map was not refined in; "
+                 "the bases are made this large)")
+      ->check(CLI::Range(0, 1000))->capture_default_str();
   app.add_option("--verify-margin", o.verification.margin,
                  "relative residual gain a verified solution needs to replace the chosen one")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();

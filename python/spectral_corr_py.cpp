@@ -94,6 +94,7 @@ const NumberOption<int> int_options[] = {
     {"zoomout_global", [](O& o) -> int& { return o.zoomout.global_search_size; }, 0, 1000},
     {"verify", [](O& o) -> int& { return o.verification.max_candidates; }, 0, 20},
     {"verify_size", [](O& o) -> int& { return o.verification.screening.final_size; }, 2, 1000},
+    {"verify_residual_size", [](O& o) -> int& { return o.verification.residual_size; }, 0, 1000},
     {"flip_free_size", [](O& o) -> int& { return o.flip_free.descriptors.size; }, 2, 200},
     {"dense_anchors", [](O& o) -> int& { return o.dense.num_anchors; }, 1, 1000},
     {"orient_neighbours", [](O& o) -> int& { return o.solve.orientation.neighbours; }, 2, 100},

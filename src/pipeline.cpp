@@ -47,7 +47,8 @@ std::string describe_options(const PipelineOptions& o) {
          " verify=" + std::to_string(o.verification.max_candidates) + ":" + num(o.verification.consistency_band) +
          ":" + num(o.verification.margin) + ":" + std::to_string(o.verification.screening.initial_size) + ":" +
          std::to_string(o.verification.screening.step) + ":" + std::to_string(o.verification.screening.final_size) +
-         "/" + std::to_string(o.verification.screening.global_search_size) +
+         "/" + std::to_string(o.verification.screening.global_search_size) + ":" +
+         std::to_string(o.verification.residual_size) +
          " refine=" + std::to_string(o.refinement.iterations) +
          " refine_neighbours=" + std::to_string(o.refinement.neighbours) +
          (o.refinement.inverse_distance_weights ? "" : " refine_unweighted") +

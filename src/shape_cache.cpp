@@ -232,7 +232,7 @@ std::string describe_shape_options(const PipelineOptions& o) {
   char radius[64];
   std::snprintf(radius, sizeof radius, "%.17g", o.radius_factor);
   return "geodesics=" + to_string(o.geodesics) + " samples=" + std::to_string(o.num_samples) + " radius=" + radius +
-         " seed=" + std::to_string(o.seed) + " basis=" + std::to_string(o.zoomout.final_size) +
+         " seed=" + std::to_string(o.seed) + " basis=" + std::to_string(detail::basis_options(o).size) +
          " proxy=" + std::to_string(o.proxy.max_vertices) + ":" + std::to_string(o.proxy.vertices);
 }
 

@@ -98,7 +98,7 @@ TEST_CASE("determinism also holds for the exact geodesics and the paper mode", "
   }
 }
 
-TEST_CASE("--hypothesis-maps writes one map per hypothesis and leaves the map byte-identical", "[cli][determinism]") {
+TEST_CASE("the CLI's --hypothesis-maps writes one map per hypothesis and leaves the map byte-identical", "[cli][determinism]") {
   SC_REQUIRE_CLI();
   TempDir dir;
   const TubePair tubes = write_tube_pair(dir, 30, 20);

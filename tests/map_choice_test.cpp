@@ -55,6 +55,35 @@ TEST_CASE("choose_map: the incumbent stays unless a challenger's residual is low
   CHECK(choose_map(energy, ba, bb, {id, id}, 0.1).chosen == 0);  // a tie keeps the incumbent
 }
 
+TEST_CASE("choose_map: the residual in residual_size functions is spectral_residual's; the orientation ratio stays") {
+  const Mesh a = procedural::articulated_blob(3, 0.0, 0.0), b = procedural::articulated_blob(3, 0.6, -0.4);
+  const LaplaceBasis ba = basis_of(a, 40), bb = basis_of(b, 40);
+  DescriptorMapOptions options;
+  options.size = 15;
+  const FunctionalMapEnergy energy = functional_map_energy(a, ba, b, bb, options);
+  const VertexMap id = identity(a.num_vertices());
+  VertexMap scrambled = id;
+  for (Eigen::Index v = 0; v < scrambled.size(); v += 5) scrambled(v) = static_cast<int>((v * 7919) % scrambled.size());
+  const std::vector<VertexMap> maps = {scrambled, id};
+  const MapChoice at_k = choose_map(energy, ba, bb, maps, 0.1);
+  const MapChoice at_15 = choose_map(energy, ba, bb, maps, 0.1, 15);
+  const MapChoice at_40 = choose_map(energy, ba, bb, maps, 0.1, 40);
+  const MapChoice clamped = choose_map(energy, ba, bb, maps, 0.1, 1000);  // clamped to the bases' 40
+  std::vector<int> dst_row(b.num_vertices(), -1);
+  for (size_t r = 0; r < bb.vertices.size(); ++r) dst_row[bb.vertices[r]] = static_cast<int>(r);
+  for (size_t c = 0; c < maps.size(); ++c) {
+    Eigen::VectorXi image(ba.vertices.size());  // the map in basis rows, as spectral_residual takes it
+    for (size_t r = 0; r < ba.vertices.size(); ++r) image(r) = dst_row[maps[c](ba.vertices[r])];
+    CHECK(at_15.scores[c].residual == Approx(at_k.scores[c].residual).epsilon(1e-12));
+    CHECK(at_40.scores[c].residual == Approx(spectral_residual(ba, bb, image, 40)).epsilon(1e-9));
+    CHECK(at_k.scores[c].residual == Approx(spectral_residual(ba, bb, image, 15)).epsilon(1e-9));
+    CHECK(clamped.scores[c].residual == Approx(at_40.scores[c].residual).epsilon(1e-12));
+    CHECK(at_40.scores[c].orientation_ratio == Approx(at_k.scores[c].orientation_ratio).epsilon(1e-12));
+  }
+  CHECK(at_40.scores[0].residual != Approx(at_k.scores[0].residual));  // more functions, another residual
+  CHECK(at_40.chosen == 1);  // and the truth still wins
+}
+
 TEST_CASE("flip_free_choice: a mirrored map of a symmetric shape is replaced by the descriptor map") {
   const Mesh m = symmetric_creature(3);
   const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(1.2, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(),

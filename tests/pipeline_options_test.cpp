@@ -81,6 +81,7 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"verification.screening.initial_size", [](PipelineOptions& o) { o.verification.screening.initial_size = 10; }},
       {"verification.screening.step", [](PipelineOptions& o) { o.verification.screening.step = 5; }},
       {"verification.screening.final_size", [](PipelineOptions& o) { o.verification.screening.final_size = 60; }},
+      {"verification.residual_size", [](PipelineOptions& o) { o.verification.residual_size = 150; }},
       {"verification.screening.global_search_size",
        [](PipelineOptions& o) { o.verification.screening.global_search_size = 0; }},
       {"proxy.max_vertices", [](PipelineOptions& o) { o.proxy.max_vertices = 0; }},
@@ -154,6 +155,7 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(verification.screening.step);
   SC_COMPARE(verification.screening.final_size);
   SC_COMPARE(verification.screening.global_search_size);
+  SC_COMPARE(verification.residual_size);
   SC_COMPARE(proxy.max_vertices);
   SC_COMPARE(proxy.vertices);
 #undef SC_COMPARE

@@ -57,7 +57,8 @@ inline Eigen::MatrixXd functional_map_of(const LaplaceBasis& src, const LaplaceB
 /// How one candidate map is judged (choose_map).
 struct CandidateScore {
   /// min over C of the mass-weighted |Φs C - Φt[T]|^2 per unit mass and per eigenfunction, in
-  /// energy.k eigenfunctions (zoomout.h's spectral_residual): how far the map is from a smooth one
+  /// energy.k eigenfunctions, or choose_map's residual_size (zoomout.h's spectral_residual): how
+  /// far the map is from a smooth one
   double residual = 0;
   /// the orientation term of \p energy at that C over the same term for the reversed orientation:
   /// below 1 the map preserves orientation, above 1 it mirrors (nan without orientation operators)
@@ -81,11 +82,15 @@ struct MapChoice {
 /// (which fits as well as the truth).
 /// \param energy      built with orientation operators (orientation_weight > 0) for the filter
 /// \param candidates  each #V(src mesh) (-1: unmatched); the pipeline's map first
+/// \param residual_size  eigenfunctions the residual is measured in (0 = energy.k; clamped to
+///                       both bases); the orientation ratio is always taken at energy.k
 /// \throw InvalidInputError for no candidates or a candidate without any matched basis vertex
 inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
-                            const std::vector<VertexMap>& candidates, double margin = 0.1) {
+                            const std::vector<VertexMap>& candidates, double margin = 0.1, int residual_size = 0) {
   if (candidates.empty()) throw InvalidInputError("choose_map: no candidate map");
   const int k = energy.k;
+  const int bases = static_cast<int>(std::min(src.functions.cols(), dst.functions.cols()));
+  const int kr = residual_size > 0 ? std::min(residual_size, bases) : k;
   int dst_vertices = 0;
   for (int w : dst.vertices) dst_vertices = std::max(dst_vertices, w + 1);
   std::vector<int> dst_row(dst_vertices, -1);
@@ -94,15 +99,16 @@ inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasi
   for (const VertexMap& m : candidates) {
     CandidateScore score;
     const Eigen::MatrixXd C = functional_map_of(src, dst, m, k);
+    const Eigen::MatrixXd Cr = kr == k ? C : functional_map_of(src, dst, m, kr);
     double sum = 0, mass = 0;
     for (size_t r = 0; r < src.vertices.size(); ++r) {
       const int v = src.vertices[r];
       const int w = v < m.size() ? m(v) : -1;
       if (w < 0 || w >= dst_vertices || dst_row[w] < 0) continue;
-      sum += src.mass(r) * (src.functions.row(r).head(k) * C - dst.functions.row(dst_row[w]).head(k)).squaredNorm();
+      sum += src.mass(r) * (src.functions.row(r).head(kr) * Cr - dst.functions.row(dst_row[w]).head(kr)).squaredNorm();
       mass += src.mass(r);
     }
-    score.residual = sum / mass / k;
+    score.residual = sum / mass / kr;
     const double preserving = detail::commutator_energy(C, energy.Ot, energy.Os, energy.orientation_sign);
     const double reversing = detail::commutator_energy(C, energy.Ot, energy.Os, -energy.orientation_sign);
     score.orientation_ratio = reversing > 0 ? preserving / reversing : std::numeric_limits<double>::quiet_NaN();

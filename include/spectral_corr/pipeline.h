@@ -252,10 +252,13 @@ void report_samplings(const BasicPreparedShape<Solver>& src, const BasicPrepared
                             ", target " + std::to_string(out.num_dst_samples) + "): mesh too small");
 }
 
-/// The options of a shape's Laplace–Beltrami basis: as many functions as ZoomOut's final size.
+/// The options of a shape's Laplace–Beltrami basis: as many functions as ZoomOut's final size,
+/// or the verification's residual size when that is larger (and the verification is on).
 inline LaplaceBasisOptions basis_options(const PipelineOptions& o) {
   LaplaceBasisOptions b;
   b.size = o.zoomout.final_size;
+  if (o.zoomout.final_size > 0 && o.verification.max_candidates > 1)
+    b.size = std::max(b.size, o.verification.residual_size);
   return b;
 }
 
@@ -268,7 +271,7 @@ ZoomOutResult spectral_refinement(const BasicPreparedShape<Solver>& src, const B
                                   const VertexMap& map, const PipelineOptions& o, int threads) {
   auto check = [&](const BasicPreparedShape<Solver>& s, const char* which) {
     const Eigen::Index n = s.components.mask.sum();
-    const Eigen::Index want = std::min<Eigen::Index>(o.zoomout.final_size, n - 1);
+    const Eigen::Index want = std::min<Eigen::Index>(basis_options(o).size, n - 1);
     if (s.basis.functions.cols() != want || static_cast<Eigen::Index>(s.basis.vertices.size()) != n)
       throw InvalidInputError(std::string("match_prepared: the ") + which + " shape has a Laplace-Beltrami basis of " +
                               std::to_string(s.basis.functions.cols()) + " functions on " +

@@ -48,6 +48,11 @@ struct VerificationOptions {
   /// refined anchors): basis sizes from initial_size to final_size in steps of step. Up to 60
   /// functions the twins were not told apart (FAUST tr_reg_008 -> tr_reg_058: residuals within
   /// 1 %, the half-turn kept); up to 120 the true map's residual was 7 % lower and it was chosen.
+  /// The residual the screened maps are judged by is measured in this many eigenfunctions (0 = the
+  /// energy's k, 30). Above the screening's final size it measures how a map holds up in functions
+  /// it was not refined in (bench/results/twin_judges_2026-12-18.md). The bases are made this large
+  /// (detail::basis_options).
+  int residual_size = 0;
   ZoomOutOptions screening = [] {
     ZoomOutOptions z;
     z.initial_size = 20;
@@ -109,7 +114,7 @@ inline Verification verify_maps(const FunctionalMapEnergy& energy, const Laplace
     screened[i] = zoomout(src, dst, seeds[i], options.screening, threads_each).map;
   });
   Verification out;
-  out.choice = choose_map(energy, src, dst, screened, options.margin);
+  out.choice = choose_map(energy, src, dst, screened, options.margin, options.residual_size);
   out.chosen = out.choice.chosen;
   out.screened = std::move(screened);
   return out;
