@@ -55,7 +55,7 @@ TEST_CASE("choose_map: the incumbent stays unless a challenger's residual is low
   CHECK(choose_map(energy, ba, bb, {id, id}, 0.1).chosen == 0);  // a tie keeps the incumbent
 }
 
-TEST_CASE("choose_map: the residual in residual_size functions is spectral_residual's; the orientation ratio stays") {
+TEST_CASE("choose_map: the residual in residual_size functions is spectral_residual's, the orientation ratio stays") {
   const Mesh a = procedural::articulated_blob(3, 0.0, 0.0), b = procedural::articulated_blob(3, 0.6, -0.4);
   const LaplaceBasis ba = basis_of(a, 40), bb = basis_of(b, 40);
   DescriptorMapOptions options;
