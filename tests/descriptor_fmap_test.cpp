@@ -68,8 +68,9 @@ TEST_CASE("descriptor_functional_map: a mesh against itself and against a rotate
 }
 
 TEST_CASE("descriptor_functional_map: the solution minimizes the energy (normal equations)") {
-  const Mesh m = procedural::articulated_blob(3, 0.0, 0.0), n = procedural::articulated_blob(3, 0.6, -0.4);
-  const LaplaceBasis bm = basis_of(m, 40), bn = basis_of(n, 40);
+  const TwoPoses p = blob_in_two_poses(40);
+  const Mesh &m = p.a, &n = p.b;
+  const LaplaceBasis &bm = p.ba, &bn = p.bb;
   DescriptorMapOptions options;
   options.size = 12;
   const DescriptorMapResult out = descriptor_functional_map(m, bm, n, bn, options);
@@ -104,8 +105,9 @@ TEST_CASE("functional_map_energy: each term weighs by its typical size, so a des
   // Duplicated descriptors double every descriptor-dependent term but carry no new information:
   // the normalization (per independent descriptor) must leave the minimizer where it was. With
   // fixed weights on raw terms the Laplacian term would lose half its weight and C would move.
-  const Mesh m = procedural::articulated_blob(3, 0.0, 0.0), n = procedural::articulated_blob(3, 0.6, -0.4);
-  const LaplaceBasis bm = basis_of(m, 40), bn = basis_of(n, 40);
+  const TwoPoses p = blob_in_two_poses(40);
+  const Mesh &m = p.a, &n = p.b;
+  const LaplaceBasis &bm = p.ba, &bn = p.bb;
   DescriptorMapOptions options;
   options.size = 12;
   const Eigen::MatrixXd dm = wave_kernel_signature(bm, options.descriptors), dn = wave_kernel_signature(bn, options.descriptors);

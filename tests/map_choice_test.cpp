@@ -18,6 +18,15 @@ using namespace spectral_corr;
 
 using namespace sc_test;  // the shared shapes and errors (spectral_test_shapes.h)
 
+namespace {
+/// The energy the choice is judged with on the blob in two poses: 15 functions.
+FunctionalMapEnergy blob_energy(const TwoPoses& p) {
+  DescriptorMapOptions options;
+  options.size = 15;
+  return functional_map_energy(p.a, p.ba, p.b, p.bb, options);
+}
+}  // namespace
+
 TEST_CASE("choose_map: the mirror of a symmetric shape fits as well as the truth but reverses orientation") {
   const Mesh m = symmetric_creature(3);
   const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(0.7, Eigen::Vector3d(0, 1, 1).normalized()).toRotationMatrix(),
@@ -40,14 +49,10 @@ TEST_CASE("choose_map: the mirror of a symmetric shape fits as well as the truth
 }
 
 TEST_CASE("choose_map: the incumbent stays unless a challenger's residual is lower by the margin") {
-  const Mesh a = procedural::articulated_blob(3, 0.0, 0.0), b = procedural::articulated_blob(3, 0.6, -0.4);
-  const LaplaceBasis ba = basis_of(a, 40), bb = basis_of(b, 40);
-  DescriptorMapOptions options;
-  options.size = 15;
-  const FunctionalMapEnergy energy = functional_map_energy(a, ba, b, bb, options);
-  const VertexMap id = identity(a.num_vertices());
-  VertexMap scrambled = id;  // every 5th vertex sent to an unrelated one
-  for (Eigen::Index v = 0; v < scrambled.size(); v += 5) scrambled(v) = static_cast<int>((v * 7919) % scrambled.size());
+  const TwoPoses p = blob_in_two_poses(40);
+  const LaplaceBasis &ba = p.ba, &bb = p.bb;
+  const FunctionalMapEnergy energy = blob_energy(p);
+  const VertexMap id = identity(p.a.num_vertices()), scrambled = scrambled_identity(p.a.num_vertices());
   const MapChoice c = choose_map(energy, ba, bb, {scrambled, id}, 0.1);
   CHECK(c.chosen == 1);
   CHECK(c.scores[1].residual < 0.5 * c.scores[0].residual);
@@ -56,20 +61,16 @@ TEST_CASE("choose_map: the incumbent stays unless a challenger's residual is low
 }
 
 TEST_CASE("choose_map: the residual in residual_size functions is spectral_residual's, the orientation ratio stays") {
-  const Mesh a = procedural::articulated_blob(3, 0.0, 0.0), b = procedural::articulated_blob(3, 0.6, -0.4);
-  const LaplaceBasis ba = basis_of(a, 40), bb = basis_of(b, 40);
-  DescriptorMapOptions options;
-  options.size = 15;
-  const FunctionalMapEnergy energy = functional_map_energy(a, ba, b, bb, options);
-  const VertexMap id = identity(a.num_vertices());
-  VertexMap scrambled = id;
-  for (Eigen::Index v = 0; v < scrambled.size(); v += 5) scrambled(v) = static_cast<int>((v * 7919) % scrambled.size());
+  const TwoPoses p = blob_in_two_poses(40);
+  const LaplaceBasis &ba = p.ba, &bb = p.bb;
+  const FunctionalMapEnergy energy = blob_energy(p);
+  const VertexMap id = identity(p.a.num_vertices()), scrambled = scrambled_identity(p.a.num_vertices());
   const std::vector<VertexMap> maps = {scrambled, id};
   const MapChoice at_k = choose_map(energy, ba, bb, maps, 0.1);
   const MapChoice at_15 = choose_map(energy, ba, bb, maps, 0.1, 15);
   const MapChoice at_40 = choose_map(energy, ba, bb, maps, 0.1, 40);
   const MapChoice clamped = choose_map(energy, ba, bb, maps, 0.1, 1000);  // clamped to the bases' 40
-  std::vector<int> dst_row(b.num_vertices(), -1);
+  std::vector<int> dst_row(p.b.num_vertices(), -1);
   for (size_t r = 0; r < bb.vertices.size(); ++r) dst_row[bb.vertices[r]] = static_cast<int>(r);
   for (size_t c = 0; c < maps.size(); ++c) {
     Eigen::VectorXi image(ba.vertices.size());  // the map in basis rows, as spectral_residual takes it

@@ -20,6 +20,28 @@ inline spectral_corr::LaplaceBasis basis_of(const spectral_corr::Mesh& m, int si
                                       options);
 }
 
+/// An asymmetric articulated blob in two poses with the same vertices (the index identity is the
+/// true map), each with basis_of() over all its vertices.
+struct TwoPoses {
+  spectral_corr::Mesh a, b;
+  spectral_corr::LaplaceBasis ba, bb;
+};
+inline TwoPoses blob_in_two_poses(int basis_size) {
+  TwoPoses p;
+  p.a = spectral_corr::procedural::articulated_blob(3, 0.0, 0.0);
+  p.b = spectral_corr::procedural::articulated_blob(3, 0.6, -0.4);
+  p.ba = basis_of(p.a, basis_size);
+  p.bb = basis_of(p.b, basis_size);
+  return p;
+}
+
+/// The identity on \p n vertices with every 5th vertex sent to an unrelated one.
+inline spectral_corr::VertexMap scrambled_identity(Eigen::Index n) {
+  spectral_corr::VertexMap out(n);
+  for (Eigen::Index v = 0; v < n; ++v) out(v) = static_cast<int>(v % 5 == 0 ? (v * 7919) % n : v);
+  return out;
+}
+
 /// A creature with a head, a tail and two pairs of legs mirrored across the plane x = 0 (and the
 /// icosphere's vertices are mirrored too): its only self-isometries are the identity and the mirror.
 inline spectral_corr::Mesh symmetric_creature(int subdivisions) {
