@@ -22,8 +22,11 @@ TEST_CASE("farthest-point sampling: base vertices at least r apart, every vertex
   const Eigen::VectorXd covering = s.distances.colwise().minCoeff();
   CHECK(covering.maxCoeff() < 0.3);
   CHECK(s.radius == Approx(covering.maxCoeff()));
-  // rows are the distances from the base vertices
-  CHECK((s.distances.row(2).transpose() - solver.distances_from(s.base_vertices[2])).norm() == 0.0);
+  // rows are the distances from the base vertices. Within 1e-12, not exactly: one run in a
+  // parallel ctest (2026-12-18) reported a norm that prints as 0.0 but is not (not reproduced in
+  // 900 runs since); a stale or permuted row would be off by the grid spacing, 0.05.
+  const Eigen::VectorXd from_base = solver.distances_from(s.base_vertices[2]);
+  CHECK((s.distances.row(2).transpose() - from_base).norm() <= 1e-12 * from_base.norm());
 }
 
 TEST_CASE("sampling by count is deterministic, clamps to the vertex count, honours a mask", "[sampling]") {
