@@ -102,6 +102,14 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
                  "criterion's 30; above --verify-size it judges the functions a map was not refined in; "
                  "the bases are made this large)")
       ->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option("--verify-twin-separation", o.verification.twin_separation,
+                 "with --verify-residual-size: that residual judges only a verified solution whose map lies "
+                 "farther than this from the chosen one's (mean image distance over sqrt(area)), with "
+                 "--verify-twin-margin; nearer ones are judged as without it (0 = it judges every one)")
+      ->check(CLI::Range(0.0, 10.0))->capture_default_str();
+  app.add_option("--verify-twin-margin", o.verification.twin_margin,
+                 "relative residual gain a verified solution beyond --verify-twin-separation needs")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   app.add_option("--verify-margin", o.verification.margin,
                  "relative residual gain a verified solution needs to replace the chosen one")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();

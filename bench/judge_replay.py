@@ -1,20 +1,24 @@
 #!/usr/bin/env python3
 """Replay the dense verification's choice with other judges, offline, from every hypothesis' map.
 
-    bench/.venv/bin/python bench/judge_replay.py collect --bin build/bin --out DIR [--jobs 2]
+    bench/.venv/bin/python bench/judge_replay.py collect --bin build/bin --out DIR [--jobs 2] [--extra "--verify 8"]
     bench/.venv/bin/python bench/judge_replay.py score DIR
-    bench/.venv/bin/python bench/judge_replay.py replay DIR [--threshold 0.06]
+    bench/.venv/bin/python bench/judge_replay.py replay DIR [--threshold 0.06] [--max-candidates 6]
 
 collect: runs `spectral_corr -v --hypothesis-maps` on the FAUST 5k test pairs (all 161) and the
 48 TOSCA 5k pairs of bench/accuracy.py, one directory per pair (DIR/SET/SRC_DST: the log and
-every hypothesis' screened map with its verification score in the header).
+every hypothesis' screened map with its verification score in the header). --extra passes more
+options (with "--verify 8" every distinct solution is verified, and replay's --max-candidates
+replays a smaller limit: the verification takes the selection's choice first, then the rest by
+consistency, so the first N verified are the ones a limit of N would verify).
 score: for each pair, the Euclidean error (direct and against the mirrored truth, over the
 corres/*.vts rows, divided by sqrt(target area)) of every hypothesis' map, and the residual of the
-verified ones' maps in 30 ... 200 eigenfunctions of pyFM's cotan basis (200 functions per mesh,
+maps in 30 ... 200 eigenfunctions of pyFM's cotan basis (200 functions per mesh,
 cached in DIR/basis); written to res.json beside the maps.
 replay: the verification's rule (orientation filter, then the lowest residual, a challenger
 replacing the incumbent only when lower by the margin) with the residual in k eigenfunctions, for
-each k and margin; prints the pairs whose chosen hypothesis is wrong (direct error above the
+each k and margin, and with a guard (a challenger must also be within a factor 1 + g of the
+incumbent's residual in the 30 functions the maps were refined in); prints the pairs whose chosen hypothesis is wrong (direct error above the
 threshold: Euclidean, so lower than the benchmark's geodesic 0.1) per set. The first line replays
 the pipeline's own residual (30 functions of its basis, from the map headers) and must reproduce
 its choice on every pair.
@@ -57,7 +61,7 @@ def collect(a):
         m = os.path.join(DATA, set_, "meshes")
         with open(os.path.join(d, "log"), "w") as log:
             subprocess.run([os.path.join(a.bin, "spectral_corr"), f"{m}/{s}.off.gz", f"{m}/{t}.off.gz", "-o",
-                            os.path.join(d, "final.txt"), "-v", "-t", "1", "--hypothesis-maps", d],
+                            os.path.join(d, "final.txt"), "-v", "-t", "1", "--hypothesis-maps", d, *a.extra.split()],
                            stderr=log, check=True)
 
     with ThreadPoolExecutor(a.jobs) as ex:
@@ -101,54 +105,80 @@ def score(a):
         phs, area, _ = basis(set_, s)
         pht, area_t, Xt = basis(set_, t)
         W = np.sqrt(area)[:, None]
+        # pyFM's eigenfunctions are orthonormal in the lumped mass: W * phs has orthonormal columns,
+        # so the least-squares fit is a projection and the residual is what the projection misses.
+        Ws = W * phs
+        assert np.allclose(Ws.T @ Ws, np.eye(Ws.shape[1]), atol=1e-6), "basis not mass-orthonormal"
         gs, gt, gm = vts(set_, s), vts(set_, t), vts(set_, t, True)
         unit = np.sqrt(area_t.sum())
         out = {"verified": verified, "chosen": chosen, "maps": {}}
+        images = {}
         for f in glob.glob(os.path.join(d, "hypothesis_*.txt")):
             name = os.path.basename(f)[:-4]
             m = read_map(f)
+            images[name] = Xt[m]
             e = {"err": [float(np.linalg.norm(Xt[m[gs]] - Xt[g], axis=1).mean() / unit) for g in (gt, gm)]}
             header = [l for l in open(f) if l.startswith("# screened")][0]
             res30, ratio = re.findall(r"[0-9.]+(?:e-?\d+)?|nan", header)[:2]
             e["res30"], e["ratio"] = float(res30), float(ratio)
-            if int(name.split("_")[1]) - 1 in verified:
-                e["res"] = []
-                for k in KS:
-                    C = np.linalg.lstsq(W * phs[:, :k], W * pht[m, :k], rcond=None)[0]
-                    e["res"].append(float(((W * (phs[:, :k] @ C - pht[m, :k])) ** 2).sum() / area.sum() / k))
+            e["res"] = []
+            for k in KS:
+                T = W * pht[m, :k]
+                C = Ws[:, :k].T @ T
+                e["res"].append(float(((T ** 2).sum() - (C ** 2).sum()) / area.sum() / k))
             out["maps"][name] = e
+        # how far apart two hypotheses' maps are: the mean distance between the images of each
+        # source vertex, over sqrt(target area)
+        for a_, e in out["maps"].items():
+            e["apart"] = {b: float(np.linalg.norm(images[a_] - images[b], axis=1).mean() / unit) for b in images}
         json.dump(out, open(os.path.join(d, "res.json"), "w"))
         print(d, flush=True)
 
 
-def choose(d, k_index, margin):
-    """The verification's rule (verification.h, map_choice.h) on the stored scores."""
-    ver = d["verified"]
-    if not ver:
+def choose(d, k_index, margin, max_candidates=None, guard=None, apart=None):
+    """The verification's rule (verification.h, map_choice.h) on the stored scores. With a guard g a
+    challenger must also have res30 <= (1 + g) * the chosen one's res30. With apart D the residual
+    in k functions (and the margin) judges only a challenger whose map is more than D from the
+    chosen one's (a twin: another branch of the body's near-symmetries); a nearer one is judged as
+    the pipeline judges it (res30, margin 0.1)."""
+    ver = d["verified"][:max_candidates]
+    if len(ver) <= 1:
         return d["chosen"][0]
     maps = d["maps"]
     m = lambda h: maps[f"hypothesis_{h + 1}"]
     residual = lambda h: m(h)["res30"] if k_index is None else m(h)["res"][k_index]
+    res30 = lambda h: m(h)["res30"]
     reverses = lambda h: m(h)["ratio"] > 1
     any_preserving = any(not reverses(h) for h in ver)
     eligible = [h for h in ver if not any_preserving or not reverses(h)]
-    chosen, best = ver[0], (1 - margin) * residual(ver[0]) if ver[0] in eligible else float("inf")
+    chosen = ver[0] if ver[0] in eligible else None
     for h in ver[1:]:
-        if h in eligible and residual(h) < best:
-            chosen, best = h, residual(h)
+        if h not in eligible:
+            continue
+        if chosen is None:
+            chosen = h
+            continue
+        far = apart is None or m(h)["apart"][f"hypothesis_{chosen + 1}"] > apart
+        judge, mg = (residual, margin) if far else (res30, 0.1)
+        if judge(h) >= (1 - (mg if chosen == ver[0] else 0)) * judge(chosen):
+            continue
+        if guard is not None and res30(h) > (1 + guard) * res30(chosen):
+            continue
+        chosen = h
     return chosen
 
 
 def replay(a):
     rows = [(f.split(os.sep)[-3], f.split(os.sep)[-2], json.load(open(f)))
             for f in sorted(glob.glob(os.path.join(a.dir, "*", "*", "res.json")))]
-    mismatches = [p for _, p, d in rows if choose(d, None, 0.1) != d["chosen"][0]]
+    mc = a.max_candidates
+    mismatches = [p for _, p, d in rows if choose(d, None, 0.1, mc) != d["chosen"][0]]
     print(f"{len(rows)} pairs; the pipeline's own rule reproduced on all but {len(mismatches)} {mismatches}")
 
-    def line(label, k_index, margin):
+    def line(label, k_index, margin, guard=None, apart=None):
         per_set = {}
         for set_, pair, d in rows:
-            e = d["maps"][f"hypothesis_{choose(d, k_index, margin) + 1}"]["err"][0]
+            e = d["maps"][f"hypothesis_{choose(d, k_index, margin, mc, guard, apart) + 1}"]["err"][0]
             r = per_set.setdefault(set_, [0, 0.0, []])
             r[0] += 1
             r[1] += e
@@ -161,6 +191,12 @@ def replay(a):
     for ki, k in enumerate(KS):
         for margin in (0.0, 0.05, 0.1, 0.15):
             line(f"k={k:3d} margin {margin:.2f}", ki, margin)
+    for ki, k in enumerate(KS):
+        for margin in (0.0, 0.05, 0.1):
+            for guard in a.guards:
+                line(f"k={k:3d} margin {margin:.2f} guard {guard:.2f}", ki, margin, guard)
+            for apart in a.aparts:
+                line(f"k={k:3d} margin {margin:.2f} apart {apart:.2f}", ki, margin, None, apart)
 
 
 def main():
@@ -170,11 +206,15 @@ def main():
     c.add_argument("--bin", required=True)
     c.add_argument("--out", required=True)
     c.add_argument("--jobs", type=int, default=2)
+    c.add_argument("--extra", default="", help="more spectral_corr options, e.g. \"--verify 8\"")
     s = sub.add_parser("score")
     s.add_argument("dir")
     r = sub.add_parser("replay")
     r.add_argument("dir")
     r.add_argument("--threshold", type=float, default=0.06)
+    r.add_argument("--max-candidates", type=int, default=None, help="replay a verification of at most N candidates")
+    r.add_argument("--guards", type=float, nargs="*", default=[0.0, 0.1, 0.25, 0.5])
+    r.add_argument("--aparts", type=float, nargs="*", default=[0.1, 0.15, 0.2, 0.3])
     a = ap.parse_args()
     {"collect": collect, "score": score, "replay": replay}[a.cmd](a)
 

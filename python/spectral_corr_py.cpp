@@ -112,6 +112,8 @@ const NumberOption<double> real_options[] = {
     {"relative_tolerance", [](O& o) -> double& { return o.affinity.relative_tolerance; }, 0.0, 10.0},
     {"neighbourhood", [](O& o) -> double& { return o.affinity.neighbourhood_factor; }, 0.0, 1000.0},
     {"verify_margin", [](O& o) -> double& { return o.verification.margin; }, 0.0, 1.0},
+    {"verify_twin_separation", [](O& o) -> double& { return o.verification.twin_separation; }, 0.0, 10.0},
+    {"verify_twin_margin", [](O& o) -> double& { return o.verification.twin_margin; }, 0.0, 1.0},
     {"flip_free_margin", [](O& o) -> double& { return o.flip_free.margin; }, 0.0, 1.0},
     {"flip_free_curvature", [](O& o) -> double& { return o.flip_free.curvature_margin; }, 0.0, 1.0},
 };

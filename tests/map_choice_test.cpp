@@ -85,6 +85,43 @@ TEST_CASE("choose_map: the residual in residual_size functions is spectral_resid
   CHECK(at_40.chosen == 1);  // and the truth still wins
 }
 
+TEST_CASE("map_separation: the mean image distance over the unit, 0 for a map and itself") {
+  const Eigen::MatrixXd P = (Eigen::MatrixXd(4, 3) << 0, 0, 0, 1, 0, 0, 0, 2, 0, 0, 0, 3).finished();
+  const VertexMap a = (VertexMap(4) << 0, 1, 2, 3).finished();
+  const VertexMap b = (VertexMap(4) << 0, 1, 3, -1).finished();  // one image moved by sqrt(13), one unmatched
+  CHECK(map_separation(P, 1.0, a, a) == 0.0);
+  CHECK(map_separation(P, 2.0, a, b) == Approx(std::sqrt(13.0) / 3.0 / 2.0));
+  CHECK_THROWS_AS(map_separation(P, 1.0, a, VertexMap::Constant(4, -1)), InvalidInputError);
+}
+
+TEST_CASE("choose_map: with a twin separation the residual in residual_size functions judges only far challengers") {
+  const TwoPoses p = blob_in_two_poses(40);
+  const LaplaceBasis &ba = p.ba, &bb = p.bb;
+  const FunctionalMapEnergy energy = blob_energy(p);
+  const VertexMap id = identity(p.a.num_vertices()), scrambled = scrambled_identity(p.a.num_vertices());
+  const std::vector<VertexMap> maps = {scrambled, id};
+  const double apart = map_separation(p.b.V, std::sqrt(bb.mass.sum()), scrambled, id);
+  REQUIRE(apart > 0.05);
+  MapChoiceRule rule;
+  rule.margin = 1.0;  // a near challenger can never win
+  rule.residual_size = 40;
+  rule.twin_margin = 0.1;
+  rule.twin_separation = 0.5 * apart;  // the truth is a twin of the scrambled map: judged in 40 functions
+  const MapChoice far = choose_map(energy, ba, bb, maps, rule, p.b.V);
+  CHECK(far.chosen == 1);
+  rule.twin_separation = 2.0 * apart;  // now it is near: judged by margin 1.0, so the incumbent stays
+  const MapChoice near = choose_map(energy, ba, bb, maps, rule, p.b.V);
+  CHECK(near.chosen == 0);
+  // the scores do not depend on the rule: the residual in 40 functions and in energy.k
+  const MapChoice at_k = choose_map(energy, ba, bb, maps, 0.1), at_40 = choose_map(energy, ba, bb, maps, 0.1, 40);
+  for (size_t c = 0; c < maps.size(); ++c) {
+    CHECK(near.scores[c].residual == at_40.scores[c].residual);
+    CHECK(near.scores[c].refined_residual == at_k.scores[c].residual);
+    CHECK(at_k.scores[c].refined_residual == at_k.scores[c].residual);
+  }
+  CHECK_THROWS_AS(choose_map(energy, ba, bb, maps, rule), InvalidInputError);  // no positions
+}
+
 TEST_CASE("flip_free_choice: a mirrored map of a symmetric shape is replaced by the descriptor map") {
   const Mesh m = symmetric_creature(3);
   const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(1.2, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(),

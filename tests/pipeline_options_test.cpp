@@ -82,6 +82,8 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"verification.screening.step", [](PipelineOptions& o) { o.verification.screening.step = 5; }},
       {"verification.screening.final_size", [](PipelineOptions& o) { o.verification.screening.final_size = 60; }},
       {"verification.residual_size", [](PipelineOptions& o) { o.verification.residual_size = 150; }},
+      {"verification.twin_separation", [](PipelineOptions& o) { o.verification.twin_separation = 0.3; }},
+      {"verification.twin_margin", [](PipelineOptions& o) { o.verification.twin_margin = 0.2; }},
       {"verification.screening.global_search_size",
        [](PipelineOptions& o) { o.verification.screening.global_search_size = 0; }},
       {"proxy.max_vertices", [](PipelineOptions& o) { o.proxy.max_vertices = 0; }},
@@ -156,6 +158,8 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(verification.screening.final_size);
   SC_COMPARE(verification.screening.global_search_size);
   SC_COMPARE(verification.residual_size);
+  SC_COMPARE(verification.twin_separation);
+  SC_COMPARE(verification.twin_margin);
   SC_COMPARE(proxy.max_vertices);
   SC_COMPARE(proxy.vertices);
 #undef SC_COMPARE

@@ -53,6 +53,12 @@ struct VerificationOptions {
   /// it was not refined in (bench/results/twin_judges_2026-12-18.md). The bases are made this large
   /// (detail::basis_options).
   int residual_size = 0;
+  /// With residual_size: the residual in residual_size functions judges only a challenger whose
+  /// screened map lies farther than this from the chosen one's (map_choice.h's map_separation:
+  /// mean image distance over the target's sqrt(area)), with twin_margin; a nearer challenger is
+  /// judged as without residual_size (0 = off: every challenger in residual_size functions).
+  double twin_separation = 0;
+  double twin_margin = 0.05;  ///< the margin of a challenger beyond twin_separation
   ZoomOutOptions screening = [] {
     ZoomOutOptions z;
     z.initial_size = 20;
@@ -99,10 +105,12 @@ struct Verification {
 /// maps (seed 0, the selection's choice, is the incumbent).
 /// \param energy  with orientation operators (map_choice.h), over \p src and \p dst
 /// \param seeds   #V(src mesh) dense maps, one per candidate
-/// \throw InvalidInputError for no seeds or a seed without a matched basis vertex
+/// \param dst_positions  the target mesh's #V by 3 vertices (needed with options.twin_separation)
+/// \throw InvalidInputError for no seeds, a seed without a matched basis vertex, or a
+///        twin_separation without positions
 inline Verification verify_maps(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
                                 const std::vector<VertexMap>& seeds, const VerificationOptions& options,
-                                int threads = 1) {
+                                int threads = 1, const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd()) {
   if (seeds.empty()) throw InvalidInputError("verify_maps: no seed map");
   // One ZoomOut per thread rather than each on every thread: its fits and basis products run on
   // one core, only its nearest-neighbour searches on several (zoomout's result does not depend
@@ -114,7 +122,12 @@ inline Verification verify_maps(const FunctionalMapEnergy& energy, const Laplace
     screened[i] = zoomout(src, dst, seeds[i], options.screening, threads_each).map;
   });
   Verification out;
-  out.choice = choose_map(energy, src, dst, screened, options.margin, options.residual_size);
+  MapChoiceRule rule;
+  rule.margin = options.margin;
+  rule.residual_size = options.residual_size;
+  rule.twin_separation = options.twin_separation;
+  rule.twin_margin = options.twin_margin;
+  out.choice = choose_map(energy, src, dst, screened, rule, dst_positions);
   out.chosen = out.choice.chosen;
   out.screened = std::move(screened);
   return out;
