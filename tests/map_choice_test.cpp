@@ -100,17 +100,18 @@ TEST_CASE("choose_map: with a twin separation the residual in residual_size func
   const FunctionalMapEnergy energy = blob_energy(p);
   const VertexMap id = identity(p.a.num_vertices()), scrambled = scrambled_identity(p.a.num_vertices());
   const std::vector<VertexMap> maps = {scrambled, id};
-  const double apart = map_separation(p.b.V, std::sqrt(bb.mass.sum()), scrambled, id);
-  REQUIRE(apart > 0.05);
+  const double unit = std::sqrt(surface_area(p.b));
+  const double apart = map_separation(p.b.V, unit, scrambled, id);
+  REQUIRE(apart > 0.01);
   MapChoiceRule rule;
   rule.margin = 1.0;  // a near challenger can never win
   rule.residual_size = 40;
   rule.twin_margin = 0.1;
   rule.twin_separation = 0.5 * apart;  // the truth is a twin of the scrambled map: judged in 40 functions
-  const MapChoice far = choose_map(energy, ba, bb, maps, rule, p.b.V);
+  const MapChoice far = choose_map(energy, ba, bb, maps, rule, p.b.V, unit);
   CHECK(far.chosen == 1);
   rule.twin_separation = 2.0 * apart;  // now it is near: judged by margin 1.0, so the incumbent stays
-  const MapChoice near = choose_map(energy, ba, bb, maps, rule, p.b.V);
+  const MapChoice near = choose_map(energy, ba, bb, maps, rule, p.b.V, unit);
   CHECK(near.chosen == 0);
   // the scores do not depend on the rule: the residual in 40 functions and in energy.k
   const MapChoice at_k = choose_map(energy, ba, bb, maps, 0.1), at_40 = choose_map(energy, ba, bb, maps, 0.1, 40);
@@ -120,6 +121,7 @@ TEST_CASE("choose_map: with a twin separation the residual in residual_size func
     CHECK(at_k.scores[c].refined_residual == at_k.scores[c].residual);
   }
   CHECK_THROWS_AS(choose_map(energy, ba, bb, maps, rule), InvalidInputError);  // no positions
+  CHECK_THROWS_AS(choose_map(energy, ba, bb, maps, rule, p.b.V), InvalidInputError);  // no unit
 }
 
 TEST_CASE("flip_free_choice: a mirrored map of a symmetric shape is replaced by the descriptor map") {

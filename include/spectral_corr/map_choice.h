@@ -121,16 +121,18 @@ inline double map_separation(const Eigen::MatrixXd& dst_positions, double unit, 
 /// \param candidates  each #V(src mesh) (-1: unmatched); the pipeline's map first
 /// \param rule        the margins and the residual's size (the orientation ratio is always taken
 ///                    at energy.k)
-/// \param dst_positions  the target mesh's #V by 3 vertices (needed with rule.twin_separation)
+/// \param dst_positions  the target mesh's #V by 3 vertices, and \p dst_unit the length the
+///                       separations are measured in (the target's sqrt(area)); needed with
+///                       rule.twin_separation
 /// \throw InvalidInputError for no candidates, a candidate without any matched basis vertex, or
-///        a twin_separation without positions
+///        a twin_separation without positions or unit
 inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
                             const std::vector<VertexMap>& candidates, const MapChoiceRule& rule,
-                            const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd()) {
+                            const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd(), double dst_unit = 0) {
   if (candidates.empty()) throw InvalidInputError("choose_map: no candidate map");
   const bool twins = rule.residual_size > 0 && rule.twin_separation > 0;
-  if (twins && dst_positions.rows() == 0)
-    throw InvalidInputError("choose_map: a twin separation needs the target's vertex positions");
+  if (twins && (dst_positions.rows() == 0 || !(dst_unit > 0)))
+    throw InvalidInputError("choose_map: a twin separation needs the target's vertex positions and length unit");
   const int k = energy.k;
   const int bases = static_cast<int>(std::min(src.functions.cols(), dst.functions.cols()));
   const int kr = rule.residual_size > 0 ? std::min(rule.residual_size, bases) : k;
@@ -168,7 +170,6 @@ inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasi
   auto eligible = [&](size_t c) { return !any_preserving || !reversed(c); };
   // The incumbent, or the first eligible candidate if the incumbent is out; then each challenger
   // against the one chosen so far, with the margin only against the incumbent.
-  const double unit = twins ? std::sqrt(dst.mass.sum()) : 1.0;
   const size_t none = candidates.size();
   size_t chosen = eligible(0) ? 0 : none;
   for (size_t c = 1; c < candidates.size(); ++c) {
@@ -177,7 +178,7 @@ inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasi
       chosen = c;
       continue;
     }
-    const bool twin = !twins || map_separation(dst_positions, unit, candidates[c], candidates[chosen]) > rule.twin_separation;
+    const bool twin = !twins || map_separation(dst_positions, dst_unit, candidates[c], candidates[chosen]) > rule.twin_separation;
     const auto residual = [&](size_t i) { return twin ? out.scores[i].residual : out.scores[i].refined_residual; };
     const double margin = chosen != 0 ? 0.0 : (twins && twin) ? rule.twin_margin : rule.margin;
     if (residual(c) < (1.0 - margin) * residual(chosen)) chosen = c;

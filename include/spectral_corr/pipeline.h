@@ -498,7 +498,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
       say("verifying " + std::to_string(verified.size()) + " solutions densely");
       try {
         const Verification v = verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(verified),
-                                           o.verification, threads, dst.mesh.V);
+                                           o.verification, threads, dst.mesh.V, dst.unit);
         for (size_t c = 0; c < verified.size(); ++c)
           out.verified.push_back({static_cast<int>(verified[c]), v.choice.scores[c]});
         chosen = verified[v.chosen];
@@ -513,7 +513,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     std::iota(all.begin(), all.end(), size_t(0));
     try {
       Verification v =
-          verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(all), o.verification, threads, dst.mesh.V);
+          verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(all), o.verification, threads, dst.mesh.V, dst.unit);
       out.hypothesis_maps = std::move(v.screened);
       out.hypothesis_map_scores = std::move(v.choice.scores);
     } catch (const std::exception& e) {

@@ -105,12 +105,14 @@ struct Verification {
 /// maps (seed 0, the selection's choice, is the incumbent).
 /// \param energy  with orientation operators (map_choice.h), over \p src and \p dst
 /// \param seeds   #V(src mesh) dense maps, one per candidate
-/// \param dst_positions  the target mesh's #V by 3 vertices (needed with options.twin_separation)
+/// \param dst_positions, dst_unit  the target mesh's #V by 3 vertices and sqrt(area) (needed with
+///                                 options.twin_separation)
 /// \throw InvalidInputError for no seeds, a seed without a matched basis vertex, or a
-///        twin_separation without positions
+///        twin_separation without positions or unit
 inline Verification verify_maps(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
                                 const std::vector<VertexMap>& seeds, const VerificationOptions& options,
-                                int threads = 1, const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd()) {
+                                int threads = 1, const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd(),
+                                double dst_unit = 0) {
   if (seeds.empty()) throw InvalidInputError("verify_maps: no seed map");
   // One ZoomOut per thread rather than each on every thread: its fits and basis products run on
   // one core, only its nearest-neighbour searches on several (zoomout's result does not depend
@@ -127,7 +129,7 @@ inline Verification verify_maps(const FunctionalMapEnergy& energy, const Laplace
   rule.residual_size = options.residual_size;
   rule.twin_separation = options.twin_separation;
   rule.twin_margin = options.twin_margin;
-  out.choice = choose_map(energy, src, dst, screened, rule, dst_positions);
+  out.choice = choose_map(energy, src, dst, screened, rule, dst_positions, dst_unit);
   out.chosen = out.choice.chosen;
   out.screened = std::move(screened);
   return out;
