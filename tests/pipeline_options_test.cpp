@@ -81,7 +81,7 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"verification.screening.initial_size", [](PipelineOptions& o) { o.verification.screening.initial_size = 10; }},
       {"verification.screening.step", [](PipelineOptions& o) { o.verification.screening.step = 5; }},
       {"verification.screening.final_size", [](PipelineOptions& o) { o.verification.screening.final_size = 60; }},
-      {"verification.residual_size", [](PipelineOptions& o) { o.verification.residual_size = 150; }},
+      {"verification.residual_size", [](PipelineOptions& o) { o.verification.residual_size = 90; }},
       {"verification.twin_separation", [](PipelineOptions& o) { o.verification.twin_separation = 0.3; }},
       {"verification.twin_margin", [](PipelineOptions& o) { o.verification.twin_margin = 0.2; }},
       {"verification.screening.global_search_size",

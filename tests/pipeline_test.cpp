@@ -187,7 +187,7 @@ TEST_CASE("prepare_shape: the per-shape results, and clear errors", "[pipeline][
   CHECK(A.solver->num_vertices() == a.num_vertices());
   // the Laplace-Beltrami basis of the spectral refinement: laplace_basis() of the component, once
   const LaplaceBasis basis = laplace_basis(cotan_laplacian(a, A.components.mask), detail::basis_options(o));
-  REQUIRE(A.basis.functions.cols() == o.zoomout.final_size);
+  REQUIRE(A.basis.functions.cols() == detail::basis_options(o).size);
   CHECK((A.basis.functions.array() == basis.functions.array()).all());
   CHECK((A.basis.values.array() == basis.values.array()).all());
   CHECK(A.basis.vertices == basis.vertices);
@@ -199,8 +199,8 @@ TEST_CASE("prepare_shape: the per-shape results, and clear errors", "[pipeline][
   CHECK_NOTHROW(match_prepared(A_off, A_off, off));
   // a shape prepared for another basis size than the pair's options: a clear error
   CHECK_THROWS_WITH(match_prepared(A, A_off, o), Catch::Contains("target shape has a Laplace-Beltrami basis of 0"));
-  off.zoomout.final_size = 60;
-  CHECK_THROWS_WITH(match_prepared(A, A, off), Catch::Contains("source shape has a Laplace-Beltrami basis of 120"));
+  off.zoomout.final_size = 200;  // above the verification's residual size (150): a larger basis
+  CHECK_THROWS_WITH(match_prepared(A, A, off), Catch::Contains("source shape has a Laplace-Beltrami basis of 150"));
   // a target without its solver cannot be refined: a clear error, not a crash
   PreparedShape no_solver = A;
   no_solver.solver.reset();

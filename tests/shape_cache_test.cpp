@@ -55,7 +55,7 @@ TEST_CASE("describe_shape_options names exactly the options of the per-shape wor
     if (field == 1) p.radius_factor = 0.05;
     if (field == 2) p.seed = 3;
     if (field == 3) p.geodesics = GeodesicMethod::Exact;
-    if (field == 4) p.zoomout.final_size = 60;
+    if (field == 4) p.zoomout.final_size = 200;  // above the verification's residual size: a larger basis
     if (field == 5) p.proxy.max_vertices = 0;
     if (field == 6) p.proxy.vertices = 3000;
     CHECK(describe_shape_options(p) != base);
@@ -78,7 +78,7 @@ TEST_CASE("a prepared shape read back from the cache gives the same map", "[shap
   CHECK_FALSE(ca.shape.solver);  // not stored: built again when needed
   CHECK((ca.shape.sampling.distances.array() == A.sampling.distances.array()).all());
   CHECK(ca.shape.sampling.base_vertices == A.sampling.base_vertices);
-  REQUIRE(A.basis.functions.cols() == o.zoomout.final_size);
+  REQUIRE(A.basis.functions.cols() == detail::basis_options(o).size);
   CHECK((ca.shape.basis.functions.array() == A.basis.functions.array()).all());
   CHECK((ca.shape.basis.values.array() == A.basis.values.array()).all());
   CHECK(ca.shape.basis.vertices == A.basis.vertices);

@@ -7,6 +7,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 #include "spectral_test_shapes.h"
 
 using namespace spectral_corr;
@@ -70,7 +72,7 @@ struct MovedCreature {
     options.screening.final_size = 40;
   }
   Verification verify(const std::vector<VertexMap>& seeds, int threads = 1) const {
-    return verify_maps(energy, bm, br, seeds, options, threads);
+    return verify_maps(energy, bm, br, seeds, options, threads, r.V, std::sqrt(surface_area(r)));
   }
 };
 }  // namespace

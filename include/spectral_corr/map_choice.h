@@ -132,7 +132,9 @@ inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasi
   if (candidates.empty()) throw InvalidInputError("choose_map: no candidate map");
   const bool twins = rule.residual_size > 0 && rule.twin_separation > 0;
   if (twins && (dst_positions.rows() == 0 || !(dst_unit > 0)))
-    throw InvalidInputError("choose_map: a twin separation needs the target's vertex positions and length unit");
+    throw InvalidInputError(
+        "choose_map: a twin separation needs the target's vertex positions and length unit (pass them, or set "
+        "twin_separation to 0)");
   const int k = energy.k;
   const int bases = static_cast<int>(std::min(src.functions.cols(), dst.functions.cols()));
   const int kr = rule.residual_size > 0 ? std::min(rule.residual_size, bases) : k;

@@ -52,12 +52,19 @@ struct VerificationOptions {
   /// energy's k, 30). Above the screening's final size it measures how a map holds up in functions
   /// it was not refined in (bench/results/twin_judges_2026-12-18.md). The bases are made this large
   /// (detail::basis_options).
-  int residual_size = 0;
+  int residual_size = 150;
   /// With residual_size: the residual in residual_size functions judges only a challenger whose
   /// screened map lies farther than this from the chosen one's (map_choice.h's map_separation:
   /// mean image distance over the target's sqrt(area)), with twin_margin; a nearer challenger is
   /// judged as without residual_size (0 = off: every challenger in residual_size functions).
-  double twin_separation = 0;
+  /// Measured (2026-12-18, FAUST 5k 161 pairs, TOSCA 5k 48; twin_judges §5): the half-turned
+  /// twins that 150 functions tell from the truth lie 0.167-0.306 from it; the variants it picks
+  /// wrongly 0.06, and one wrong TOSCA twin (michael0 -> 14) 0.160. 0.18 is the middle of
+  /// 0.160-0.204. At 0.2 the pipeline went from 2 incorrect + 4 flips to 1 + 2 on FAUST (mean
+  /// direct 0.0373 -> 0.0278), TOSCA staying at 0 (0.0189); 0.18 changes one choice more (FAUST
+  /// tr_reg_060 -> 076, to the true hypothesis). Without residual_size (150 -> 0) the choice is
+  /// the earlier one.
+  double twin_separation = 0.18;
   double twin_margin = 0.05;  ///< the margin of a challenger beyond twin_separation
   ZoomOutOptions screening = [] {
     ZoomOutOptions z;
