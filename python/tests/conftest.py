@@ -106,7 +106,9 @@ def network_shapes(count=6, subdivisions=2):
 
 #: match options of the network tests: small base sets and basis (a pair of 162-vertex shapes in
 #: a fraction of a second), the refinement and the spectral refinement on
-NETWORK_OPTIONS = {"samples": 40, "zoomout": 40, "threads": 1}
+# verify_residual_size 0: the verification's residual in the refinement's 40 functions (its default,
+# 150, would make these small shapes' bases 150 wide)
+NETWORK_OPTIONS = {"samples": 40, "zoomout": 40, "verify_residual_size": 0, "threads": 1}
 
 
 def interrupt_child(script, ready, delay=0.0):
