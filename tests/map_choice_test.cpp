@@ -25,6 +25,16 @@ FunctionalMapEnergy blob_energy(const TwoPoses& p) {
   options.size = 15;
   return functional_map_energy(p.a, p.ba, p.b, p.bb, options);
 }
+
+/// The blob in two poses (40 functions), its energy, and two candidates: the true map id and a
+/// scrambled one, in `maps` with the scrambled one as the incumbent.
+struct BlobCandidates {
+  const TwoPoses p = blob_in_two_poses(40);
+  const LaplaceBasis &ba = p.ba, &bb = p.bb;
+  const FunctionalMapEnergy energy = blob_energy(p);
+  const VertexMap id = identity(p.a.num_vertices()), scrambled = scrambled_identity(p.a.num_vertices());
+  const std::vector<VertexMap> maps = {scrambled, id};
+};
 }  // namespace
 
 TEST_CASE("choose_map: the mirror of a symmetric shape fits as well as the truth but reverses orientation") {
@@ -48,11 +58,7 @@ TEST_CASE("choose_map: the mirror of a symmetric shape fits as well as the truth
   CHECK(choose_map(energy, bm, br, {id, mirror}, 0.1).chosen == 0);
 }
 
-TEST_CASE("choose_map: the incumbent stays unless a challenger's residual is lower by the margin") {
-  const TwoPoses p = blob_in_two_poses(40);
-  const LaplaceBasis &ba = p.ba, &bb = p.bb;
-  const FunctionalMapEnergy energy = blob_energy(p);
-  const VertexMap id = identity(p.a.num_vertices()), scrambled = scrambled_identity(p.a.num_vertices());
+TEST_CASE_METHOD(BlobCandidates, "choose_map: the incumbent stays unless a challenger's residual is lower by the margin") {
   const MapChoice c = choose_map(energy, ba, bb, {scrambled, id}, 0.1);
   CHECK(c.chosen == 1);
   CHECK(c.scores[1].residual < 0.5 * c.scores[0].residual);
@@ -60,12 +66,7 @@ TEST_CASE("choose_map: the incumbent stays unless a challenger's residual is low
   CHECK(choose_map(energy, ba, bb, {id, id}, 0.1).chosen == 0);  // a tie keeps the incumbent
 }
 
-TEST_CASE("choose_map: the residual in residual_size functions is spectral_residual's, the orientation ratio stays") {
-  const TwoPoses p = blob_in_two_poses(40);
-  const LaplaceBasis &ba = p.ba, &bb = p.bb;
-  const FunctionalMapEnergy energy = blob_energy(p);
-  const VertexMap id = identity(p.a.num_vertices()), scrambled = scrambled_identity(p.a.num_vertices());
-  const std::vector<VertexMap> maps = {scrambled, id};
+TEST_CASE_METHOD(BlobCandidates, "choose_map: the residual in residual_size functions is spectral_residual's, the orientation ratio stays") {
   const MapChoice at_k = choose_map(energy, ba, bb, maps, 0.1);
   const MapChoice at_15 = choose_map(energy, ba, bb, maps, 0.1, 15);
   const MapChoice at_40 = choose_map(energy, ba, bb, maps, 0.1, 40);
@@ -94,12 +95,7 @@ TEST_CASE("map_separation: the mean image distance over the unit, 0 for a map an
   CHECK_THROWS_AS(map_separation(P, 1.0, a, VertexMap::Constant(4, -1)), InvalidInputError);
 }
 
-TEST_CASE("choose_map: with a twin separation the residual in residual_size functions judges only far challengers") {
-  const TwoPoses p = blob_in_two_poses(40);
-  const LaplaceBasis &ba = p.ba, &bb = p.bb;
-  const FunctionalMapEnergy energy = blob_energy(p);
-  const VertexMap id = identity(p.a.num_vertices()), scrambled = scrambled_identity(p.a.num_vertices());
-  const std::vector<VertexMap> maps = {scrambled, id};
+TEST_CASE_METHOD(BlobCandidates, "choose_map: with a twin separation the residual in residual_size functions judges only far challengers") {
   const double unit = std::sqrt(surface_area(p.b));
   const double apart = map_separation(p.b.V, unit, scrambled, id);
   REQUIRE(apart > 0.01);
