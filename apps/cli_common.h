@@ -110,6 +110,11 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
   app.add_option("--verify-twin-margin", o.verification.twin_margin,
                  "relative residual gain a verified solution beyond --verify-twin-separation needs")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  app.add_option("--verify-twin-curvature", o.verification.twin_curvature,
+                 "a verified solution beyond --verify-twin-separation must also have a lower curvature "
+                 "error than the chosen one's, and then wins by either residual (0 = by the residual of "
+                 "--verify-residual-size alone)")
+      ->capture_default_str();
   app.add_option("--verify-margin", o.verification.margin,
                  "relative residual gain a verified solution needs to replace the chosen one")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();

@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -86,7 +87,9 @@ std::string verbose_report(const sc::MatchResult& r) {
   for (const auto& v : r.verified)
     s << "  verified hypothesis " << v.hypothesis + 1 << (v.hypothesis == r.chosen_hypothesis ? " (chosen)" : "")
       << ": dense residual " << fixed(v.score.residual, 5) << ", orientation ratio "
-      << fixed(v.score.orientation_ratio, 3) << (v.score.orientation_ratio > 1 ? " (reverses)" : "") << "\n";
+      << fixed(v.score.orientation_ratio, 3) << (v.score.orientation_ratio > 1 ? " (reverses)" : "")
+      << (std::isnan(v.score.curvature_error) ? "" : ", curvature error " + fixed(v.score.curvature_error, 4))
+      << "\n";
   if (r.flip_free_curvature_errors.size() == 2)
     s << "  flip-free choice: curvature error of the refined map " << fixed(r.flip_free_curvature_errors[0], 4)
       << ", of the descriptor candidate " << fixed(r.flip_free_curvature_errors[1], 4) << "; "
@@ -131,7 +134,8 @@ void write_outputs(const CliArgs& a, const sc::Mesh& src, const sc::Mesh& dst, c
     lines.push_back(hypothesis_line(r.hypotheses[h], static_cast<int>(h) == r.chosen_hypothesis, h + 1).substr(2));
     lines.back().pop_back();  // its newline
     lines.push_back("screened: dense residual " + fixed(score.residual, 5) + ", orientation ratio " +
-                    fixed(score.orientation_ratio, 3));
+                    fixed(score.orientation_ratio, 3) +
+                    (std::isnan(score.curvature_error) ? "" : ", curvature error " + fixed(score.curvature_error, 4)));
     sc::write_vertex_map(hypothesis_path(a, h + 1), r.hypothesis_maps[h], lines);
   }
 }

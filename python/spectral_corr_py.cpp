@@ -123,7 +123,15 @@ const FlagOption flag_options[] = {
 };
 constexpr const char* kGeodesics = "geodesics";
 constexpr const char* kPaper = "paper";
-constexpr const char* kFlipFree = "flip_free";  ///< a bool that is on by default (the CLI's --flip-free 0|1)
+/// Bools on by default: the CLI's `--flip-free 0|1`, `--verify-twin-curvature 0|1`.
+struct BoolOption {
+  const char* name;
+  bool& (*field)(sc::PipelineOptions&);
+};
+const BoolOption bool_options[] = {
+    {"verify_twin_curvature", [](O& o) -> bool& { return o.verification.twin_curvature; }},
+    {"flip_free", [](O& o) -> bool& { return o.flip_free.enabled; }},
+};
 
 std::string python_type_name(nb::handle h) { return nb::type_name(h.type()).c_str(); }
 
@@ -193,7 +201,7 @@ std::vector<std::string> option_names() {
   for (const auto& o : flag_options) names.push_back(o.name);
   names.push_back(kGeodesics);
   names.push_back(kPaper);
-  names.push_back(kFlipFree);
+  for (const auto& o : bool_options) names.push_back(o.name);
   return names;
 }
 
@@ -236,10 +244,11 @@ sc::PipelineOptions options_from(const nb::dict& kwargs) {
       paper = flag_value(kPaper, value);
       known = true;
     }
-    if (name == kFlipFree) {
-      o.flip_free.enabled = flag_value(kFlipFree, value);
-      known = true;
-    }
+    for (const auto& opt : bool_options)
+      if (name == opt.name) {
+        opt.field(o) = flag_value(opt.name, value);
+        known = true;
+      }
     if (!known) {
       std::string all;
       for (const auto& n : option_names()) all += (all.empty() ? "" : ", ") + n;
@@ -258,7 +267,7 @@ nb::dict options_dict(sc::PipelineOptions o) {
   for (const auto& opt : flag_options) d[opt.name] = opt.field(o) == opt.value_when_set;
   d[kGeodesics] = sc::to_string(o.geodesics);
   d[kPaper] = false;
-  d[kFlipFree] = o.flip_free.enabled;
+  for (const auto& opt : bool_options) d[opt.name] = opt.field(o);
   return d;
 }
 

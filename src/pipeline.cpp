@@ -49,7 +49,7 @@ std::string describe_options(const PipelineOptions& o) {
          std::to_string(o.verification.screening.step) + ":" + std::to_string(o.verification.screening.final_size) +
          "/" + std::to_string(o.verification.screening.global_search_size) + ":" +
          std::to_string(o.verification.residual_size) + ":" + num(o.verification.twin_separation) + ":" +
-         num(o.verification.twin_margin) +
+         num(o.verification.twin_margin) + ":" + flag(o.verification.twin_curvature) +
          " refine=" + std::to_string(o.refinement.iterations) +
          " refine_neighbours=" + std::to_string(o.refinement.neighbours) +
          (o.refinement.inverse_distance_weights ? "" : " refine_unweighted") +

@@ -120,6 +120,47 @@ TEST_CASE_METHOD(BlobCandidates, "choose_map: with a twin separation the residua
   CHECK_THROWS_AS(choose_map(energy, ba, bb, maps, rule, p.b.V), InvalidInputError);  // no unit
 }
 
+TEST_CASE_METHOD(BlobCandidates, "choose_map: with twin_curvature a twin wins only if it bends less, then by either residual") {
+  const double unit = std::sqrt(surface_area(p.b));
+  const double apart = map_separation(p.b.V, unit, scrambled, id);
+  MapChoiceRule rule;
+  rule.margin = 0.1;
+  rule.residual_size = 40;
+  rule.twin_separation = 0.5 * apart;  // the truth is a twin of the scrambled incumbent
+  rule.twin_margin = 1.0;              // and cannot win in 40 functions
+  rule.twin_curvature = true;
+  // real fields: the truth bends like the source, the scrambled map does not
+  const CurvatureFields real = curvature_fields(p.a, ba, p.b, bb);
+  // fields made for the scrambled map: the source's value at v is the target's at scrambled(v)
+  CurvatureFields made;
+  made.dst = bb.mass.cwiseSqrt() + p.b.V(bb.vertices, 0);  // any non-constant field
+  std::vector<int> dst_row(p.b.num_vertices(), -1);
+  for (size_t r = 0; r < bb.vertices.size(); ++r) dst_row[bb.vertices[r]] = static_cast<int>(r);
+  made.src.resize(static_cast<Eigen::Index>(ba.vertices.size()));
+  for (size_t r = 0; r < ba.vertices.size(); ++r) made.src(r) = made.dst(dst_row[scrambled(ba.vertices[r])]);
+
+  const MapChoice with_real = choose_map(energy, ba, bb, maps, rule, p.b.V, unit, &real);
+  INFO("curvature errors " << with_real.scores[0].curvature_error << ", " << with_real.scores[1].curvature_error
+                           << "; residuals in 15 " << with_real.scores[0].refined_residual << ", "
+                           << with_real.scores[1].refined_residual);
+  REQUIRE(with_real.scores[1].curvature_error < with_real.scores[0].curvature_error);
+  CHECK(with_real.chosen == 1);  // lower curvature, and the residual in energy.k's 15 functions wins
+  rule.twin_curvature = false;   // the residual in 40 functions alone, with its margin of 1: it stays
+  CHECK(choose_map(energy, ba, bb, maps, rule, p.b.V, unit, &real).chosen == 0);
+  rule.twin_curvature = true;
+  rule.twin_margin = 0.0;  // both residuals prefer the truth, but the made fields say it bends more
+  const MapChoice with_made = choose_map(energy, ba, bb, maps, rule, p.b.V, unit, &made);
+  CHECK(with_made.scores[0].curvature_error == 0.0);
+  CHECK(with_made.scores[1].curvature_error > 0.0);
+  CHECK(with_made.chosen == 0);
+  rule.twin_curvature = false;  // without the curvature judge the truth wins in 40 functions
+  CHECK(choose_map(energy, ba, bb, maps, rule, p.b.V, unit, &made).chosen == 1);
+  // the fields only score a rule that does not use them; a rule that does needs them
+  CHECK(std::isnan(choose_map(energy, ba, bb, maps, rule, p.b.V, unit).scores[0].curvature_error));
+  rule.twin_curvature = true;
+  CHECK_THROWS_AS(choose_map(energy, ba, bb, maps, rule, p.b.V, unit), InvalidInputError);
+}
+
 TEST_CASE("flip_free_choice: a mirrored map of a symmetric shape is replaced by the descriptor map") {
   const Mesh m = symmetric_creature(3);
   const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(1.2, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(),

@@ -84,6 +84,7 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"verification.residual_size", [](PipelineOptions& o) { o.verification.residual_size = 90; }},
       {"verification.twin_separation", [](PipelineOptions& o) { o.verification.twin_separation = 0.3; }},
       {"verification.twin_margin", [](PipelineOptions& o) { o.verification.twin_margin = 0.2; }},
+      {"verification.twin_curvature", [](PipelineOptions& o) { o.verification.twin_curvature = false; }},
       {"verification.screening.global_search_size",
        [](PipelineOptions& o) { o.verification.screening.global_search_size = 0; }},
       {"proxy.max_vertices", [](PipelineOptions& o) { o.proxy.max_vertices = 0; }},
@@ -160,6 +161,7 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(verification.residual_size);
   SC_COMPARE(verification.twin_separation);
   SC_COMPARE(verification.twin_margin);
+  SC_COMPARE(verification.twin_curvature);
   SC_COMPARE(proxy.max_vertices);
   SC_COMPARE(proxy.vertices);
 #undef SC_COMPARE

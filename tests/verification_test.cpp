@@ -58,6 +58,7 @@ struct MovedCreature {
   LaplaceBasis bm, br;
   FunctionalMapEnergy energy;
   VertexMap id, mirror;
+  CurvatureFields curvature;  // the default rule judges twins by it too
   VerificationOptions options;
   MovedCreature(double angle, const Eigen::Vector3d& axis, const Eigen::Vector3d& shift)
       : m(symmetric_creature(3)),
@@ -69,10 +70,11 @@ struct MovedCreature {
     DescriptorMapOptions d;
     d.size = 20;
     energy = functional_map_energy(m, bm, r, br, d);
+    curvature = curvature_fields(m, bm, r, br);
     options.screening.final_size = 40;
   }
   Verification verify(const std::vector<VertexMap>& seeds, int threads = 1) const {
-    return verify_maps(energy, bm, br, seeds, options, threads, r.V, std::sqrt(surface_area(r)));
+    return verify_maps(energy, bm, br, seeds, options, threads, r.V, std::sqrt(surface_area(r)), &curvature);
   }
 };
 }  // namespace
@@ -101,6 +103,12 @@ TEST_CASE("verify_maps: a folded choice gives way to the truth, and a tie keeps 
   CHECK(c.verify({c.id, folded}).chosen == 0);
   CHECK(c.verify({c.id, c.id}).chosen == 0);
   CHECK_THROWS_AS(c.verify({}), InvalidInputError);
+  // the default rule needs the curvature fields; without its curvature judge it needs none
+  const double unit = std::sqrt(surface_area(c.r));
+  CHECK_THROWS_AS(verify_maps(c.energy, c.bm, c.br, {folded, c.id}, c.options, 1, c.r.V, unit), InvalidInputError);
+  VerificationOptions residual_only = c.options;
+  residual_only.twin_curvature = false;
+  CHECK(verify_maps(c.energy, c.bm, c.br, {folded, c.id}, residual_only, 1, c.r.V, unit).chosen == 1);
 }
 
 TEST_CASE("verify_maps: the seeds screened side by side give the same choice and scores as one after another") {
@@ -116,5 +124,6 @@ TEST_CASE("verify_maps: the seeds screened side by side give the same choice and
   for (size_t i = 0; i < 3; ++i) {
     CHECK(two.choice.scores[i].residual == one.choice.scores[i].residual);
     CHECK(two.choice.scores[i].orientation_ratio == one.choice.scores[i].orientation_ratio);
+    CHECK(two.choice.scores[i].curvature_error == one.choice.scores[i].curvature_error);
   }
 }

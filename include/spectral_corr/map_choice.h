@@ -55,149 +55,6 @@ inline Eigen::MatrixXd functional_map_of(const LaplaceBasis& src, const LaplaceB
   return (AtW * A).ldlt().solve(AtW * B);
 }
 
-/// How one candidate map is judged (choose_map).
-struct CandidateScore {
-  /// min over C of the mass-weighted |Φs C - Φt[T]|^2 per unit mass and per eigenfunction, in
-  /// energy.k eigenfunctions, or choose_map's residual_size (zoomout.h's spectral_residual): how
-  /// far the map is from a smooth one
-  double residual = 0;
-  double refined_residual = 0;  ///< the same in energy.k eigenfunctions (= residual without residual_size)
-  /// the orientation term of \p energy at that C over the same term for the reversed orientation:
-  /// below 1 the map preserves orientation, above 1 it mirrors (nan without orientation operators)
-  double orientation_ratio = 0;
-  double energy = 0;  ///< the whole energy at that C (reported, not used in the choice)
-};
-
-/// Result of choose_map.
-struct MapChoice {
-  size_t chosen = 0;                   ///< index into the candidates
-  std::vector<CandidateScore> scores;  ///< one per candidate
-};
-
-/// How choose_map decides between the scored candidates.
-struct MapChoiceRule {
-  /// A challenger replaces the incumbent (candidate 0) only with a residual lower by this fraction.
-  double margin = 0.1;
-  /// Eigenfunctions the residual is measured in (0 = energy.k; clamped to both bases).
-  int residual_size = 0;
-  /// With residual_size: the residual in residual_size functions judges only a challenger whose
-  /// map lies farther than this from the chosen one's (map_separation), with twin_margin; a
-  /// nearer challenger is judged by its residual in energy.k functions with margin (0 = every
-  /// challenger by the residual in residual_size functions, with margin). Why: the functions a map
-  /// was not refined in tell a human from its half-turned twin (the feet, the face, the hands),
-  /// which lies 0.2-0.3 away, but between two variants of one map (0.06 apart on TOSCA) they
-  /// pick the variant that is worse (bench/results/twin_judges_2026-12-18.md).
-  double twin_separation = 0;
-  double twin_margin = 0.05;  ///< the margin of a challenger beyond twin_separation
-};
-
-/// \brief How far apart two maps into one target are: the mean distance between the images of a
-/// source vertex under \p a and under \p b (over the vertices both map), divided by \p unit.
-/// \param dst_positions  #V(dst mesh) by 3
-/// \throw InvalidInputError when no source vertex has an image under both
-inline double map_separation(const Eigen::MatrixXd& dst_positions, double unit, const VertexMap& a,
-                             const VertexMap& b) {
-  double sum = 0;
-  Eigen::Index count = 0;
-  const Eigen::Index n = std::min(a.size(), b.size());
-  for (Eigen::Index v = 0; v < n; ++v) {
-    if (a(v) < 0 || b(v) < 0 || a(v) >= dst_positions.rows() || b(v) >= dst_positions.rows()) continue;
-    sum += (dst_positions.row(a(v)) - dst_positions.row(b(v))).norm();
-    ++count;
-  }
-  if (count == 0) throw InvalidInputError("map_separation: no source vertex has an image under both maps");
-  return sum / static_cast<double>(count) / unit;
-}
-
-/// \brief Score each candidate by the functional map it induces in energy.k eigenfunctions
-/// (functional_map_of), then choose: candidates that reverse orientation (ratio > 1) are out
-/// unless all do; among the rest the lowest residual, but a challenger replaces candidate 0
-/// (the incumbent) only with a residual lower by the factor \p margin (< (1 - margin) times).
-///
-/// The residual after ZoomOut separates the half-turned human from the true map (a half-turn is
-/// only nearly an isometry: feet, face and hands do not fit), the orientation ratio the mirror
-/// (which fits as well as the truth).
-/// \param energy      built with orientation operators (orientation_weight > 0) for the filter
-/// \param candidates  each #V(src mesh) (-1: unmatched); the pipeline's map first
-/// \param rule        the margins and the residual's size (the orientation ratio is always taken
-///                    at energy.k)
-/// \param dst_positions  the target mesh's #V by 3 vertices, and \p dst_unit the length the
-///                       separations are measured in (the target's sqrt(area)); needed with
-///                       rule.twin_separation
-/// \throw InvalidInputError for no candidates, a candidate without any matched basis vertex, or
-///        a twin_separation without positions or unit
-inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
-                            const std::vector<VertexMap>& candidates, const MapChoiceRule& rule,
-                            const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd(), double dst_unit = 0) {
-  if (candidates.empty()) throw InvalidInputError("choose_map: no candidate map");
-  const bool twins = rule.residual_size > 0 && rule.twin_separation > 0;
-  if (twins && (dst_positions.rows() == 0 || !(dst_unit > 0)))
-    throw InvalidInputError(
-        "choose_map: a twin separation needs the target's vertex positions and length unit (pass them, or set "
-        "twin_separation to 0)");
-  const int k = energy.k;
-  const int bases = static_cast<int>(std::min(src.functions.cols(), dst.functions.cols()));
-  const int kr = rule.residual_size > 0 ? std::min(rule.residual_size, bases) : k;
-  int dst_vertices = 0;
-  for (int w : dst.vertices) dst_vertices = std::max(dst_vertices, w + 1);
-  std::vector<int> dst_row(dst_vertices, -1);
-  for (size_t r = 0; r < dst.vertices.size(); ++r) dst_row[dst.vertices[r]] = static_cast<int>(r);
-  MapChoice out;
-  for (const VertexMap& m : candidates) {
-    CandidateScore score;
-    const Eigen::MatrixXd C = functional_map_of(src, dst, m, k);
-    const Eigen::MatrixXd Cr = kr == k ? C : functional_map_of(src, dst, m, kr);
-    double sum = 0, refined_sum = 0, mass = 0;
-    for (size_t r = 0; r < src.vertices.size(); ++r) {
-      const int v = src.vertices[r];
-      const int w = v < m.size() ? m(v) : -1;
-      if (w < 0 || w >= dst_vertices || dst_row[w] < 0) continue;
-      sum += src.mass(r) * (src.functions.row(r).head(kr) * Cr - dst.functions.row(dst_row[w]).head(kr)).squaredNorm();
-      if (kr != k)
-        refined_sum +=
-            src.mass(r) * (src.functions.row(r).head(k) * C - dst.functions.row(dst_row[w]).head(k)).squaredNorm();
-      mass += src.mass(r);
-    }
-    score.residual = sum / mass / kr;
-    score.refined_residual = kr == k ? score.residual : refined_sum / mass / k;
-    const double preserving = detail::commutator_energy(C, energy.Ot, energy.Os, energy.orientation_sign);
-    const double reversing = detail::commutator_energy(C, energy.Ot, energy.Os, -energy.orientation_sign);
-    score.orientation_ratio = reversing > 0 ? preserving / reversing : std::numeric_limits<double>::quiet_NaN();
-    score.energy = energy(C);
-    out.scores.push_back(score);
-  }
-  auto reversed = [&](size_t c) { return out.scores[c].orientation_ratio > 1.0; };
-  bool any_preserving = false;
-  for (size_t c = 0; c < candidates.size(); ++c) any_preserving = any_preserving || !reversed(c);
-  auto eligible = [&](size_t c) { return !any_preserving || !reversed(c); };
-  // The incumbent, or the first eligible candidate if the incumbent is out; then each challenger
-  // against the one chosen so far, with the margin only against the incumbent.
-  const size_t none = candidates.size();
-  size_t chosen = eligible(0) ? 0 : none;
-  for (size_t c = 1; c < candidates.size(); ++c) {
-    if (!eligible(c)) continue;
-    if (chosen == none) {
-      chosen = c;
-      continue;
-    }
-    const bool twin = !twins || map_separation(dst_positions, dst_unit, candidates[c], candidates[chosen]) > rule.twin_separation;
-    const auto residual = [&](size_t i) { return twin ? out.scores[i].residual : out.scores[i].refined_residual; };
-    const double margin = chosen != 0 ? 0.0 : (twins && twin) ? rule.twin_margin : rule.margin;
-    if (residual(c) < (1.0 - margin) * residual(chosen)) chosen = c;
-  }
-  out.chosen = chosen == none ? 0 : chosen;
-  return out;
-}
-
-/// choose_map with MapChoiceRule{margin, residual_size}.
-inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
-                            const std::vector<VertexMap>& candidates, double margin = 0.1, int residual_size = 0) {
-  MapChoiceRule rule;
-  rule.margin = margin;
-  rule.residual_size = residual_size;
-  return choose_map(energy, src, dst, candidates, rule);
-}
-
 /// The two shapes' smoothed signed mean curvature (mean_curvature.h) at their bases' rows.
 struct CurvatureFields {
   Eigen::VectorXd src, dst;
@@ -239,6 +96,183 @@ inline double curvature_error(const LaplaceBasis& src, const LaplaceBasis& dst, 
   }
   if (!(mass > 0)) throw InvalidInputError("curvature_error: no source vertex has an image in the target basis");
   return sum / mass;
+}
+
+/// How one candidate map is judged (choose_map).
+struct CandidateScore {
+  /// min over C of the mass-weighted |Φs C - Φt[T]|^2 per unit mass and per eigenfunction, in
+  /// energy.k eigenfunctions, or choose_map's residual_size (zoomout.h's spectral_residual): how
+  /// far the map is from a smooth one
+  double residual = 0;
+  double refined_residual = 0;  ///< the same in energy.k eigenfunctions (= residual without residual_size)
+  /// the orientation term of \p energy at that C over the same term for the reversed orientation:
+  /// below 1 the map preserves orientation, above 1 it mirrors (nan without orientation operators)
+  double orientation_ratio = 0;
+  double energy = 0;  ///< the whole energy at that C (reported, not used in the choice)
+  /// curvature_error of the map (nan when choose_map was given no curvature fields)
+  double curvature_error = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// Result of choose_map.
+struct MapChoice {
+  size_t chosen = 0;                   ///< index into the candidates
+  std::vector<CandidateScore> scores;  ///< one per candidate
+};
+
+/// How choose_map decides between the scored candidates.
+struct MapChoiceRule {
+  /// A challenger replaces the incumbent (candidate 0) only with a residual lower by this fraction.
+  double margin = 0.1;
+  /// Eigenfunctions the residual is measured in (0 = energy.k; clamped to both bases).
+  int residual_size = 0;
+  /// With residual_size: the residual in residual_size functions judges only a challenger whose
+  /// map lies farther than this from the chosen one's (map_separation), with twin_margin; a
+  /// nearer challenger is judged by its residual in energy.k functions with margin (0 = every
+  /// challenger by the residual in residual_size functions, with margin). Why: the functions a map
+  /// was not refined in tell a human from its half-turned twin (the feet, the face, the hands),
+  /// which lies 0.2-0.3 away, but between two variants of one map (0.06 apart on TOSCA) they
+  /// pick the variant that is worse (bench/results/twin_judges_2026-12-18.md).
+  double twin_separation = 0;
+  double twin_margin = 0.05;  ///< the margin of a challenger beyond twin_separation
+  /// With twin_separation: a twin (a challenger beyond it) replaces the chosen map only if it also
+  /// bends the surface less (a lower curvature_error; choose_map then needs the curvature fields),
+  /// and then by either residual: in residual_size functions with twin_margin, or in energy.k
+  /// functions with margin. Why: two near-isometries are what neither residual tells apart
+  /// reliably. On a decimated proxy (TOSCA michael0 -> michael11 at full resolution) the residual
+  /// in 150 functions preferred a wrong map to the truth by 10 % while the truth won by 12.5 % in
+  /// 30 functions and had 0.78 times the wrong map's curvature error; on the 209 5k pairs the
+  /// rule chooses as twin_separation alone (bench/results/twin_curvature_2026-12-18.md).
+  bool twin_curvature = false;
+};
+
+/// \brief How far apart two maps into one target are: the mean distance between the images of a
+/// source vertex under \p a and under \p b (over the vertices both map), divided by \p unit.
+/// \param dst_positions  #V(dst mesh) by 3
+/// \throw InvalidInputError when no source vertex has an image under both
+inline double map_separation(const Eigen::MatrixXd& dst_positions, double unit, const VertexMap& a,
+                             const VertexMap& b) {
+  double sum = 0;
+  Eigen::Index count = 0;
+  const Eigen::Index n = std::min(a.size(), b.size());
+  for (Eigen::Index v = 0; v < n; ++v) {
+    if (a(v) < 0 || b(v) < 0 || a(v) >= dst_positions.rows() || b(v) >= dst_positions.rows()) continue;
+    sum += (dst_positions.row(a(v)) - dst_positions.row(b(v))).norm();
+    ++count;
+  }
+  if (count == 0) throw InvalidInputError("map_separation: no source vertex has an image under both maps");
+  return sum / static_cast<double>(count) / unit;
+}
+
+/// \brief Score each candidate by the functional map it induces in energy.k eigenfunctions
+/// (functional_map_of), then choose: candidates that reverse orientation (ratio > 1) are out
+/// unless all do; among the rest the lowest residual, but a challenger replaces candidate 0
+/// (the incumbent) only with a residual lower by the factor \p margin (< (1 - margin) times).
+///
+/// The residual after ZoomOut separates the half-turned human from the true map (a half-turn is
+/// only nearly an isometry: feet, face and hands do not fit), the orientation ratio the mirror
+/// (which fits as well as the truth).
+/// \param energy      built with orientation operators (orientation_weight > 0) for the filter
+/// \param candidates  each #V(src mesh) (-1: unmatched); the pipeline's map first
+/// \param rule        the margins and the residual's size (the orientation ratio is always taken
+///                    at energy.k)
+/// \param dst_positions  the target mesh's #V by 3 vertices, and \p dst_unit the length the
+///                       separations are measured in (the target's sqrt(area)); needed with
+///                       rule.twin_separation
+/// \param curvature  the two shapes' curvature_fields over the bases' rows: each score's
+///                   curvature_error; needed with rule.twin_curvature
+/// \throw InvalidInputError for no candidates, a candidate without any matched basis vertex, a
+///        twin_separation without positions or unit, or a twin_curvature without curvature fields
+inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
+                            const std::vector<VertexMap>& candidates, const MapChoiceRule& rule,
+                            const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd(), double dst_unit = 0,
+                            const CurvatureFields* curvature = nullptr) {
+  if (candidates.empty()) throw InvalidInputError("choose_map: no candidate map");
+  const bool twins = rule.residual_size > 0 && rule.twin_separation > 0;
+  if (twins && (dst_positions.rows() == 0 || !(dst_unit > 0)))
+    throw InvalidInputError(
+        "choose_map: a twin separation needs the target's vertex positions and length unit (pass them, or set "
+        "twin_separation to 0)");
+  const bool twin_curvature = twins && rule.twin_curvature;
+  if (twin_curvature && !curvature)
+    throw InvalidInputError(
+        "choose_map: twin_curvature needs the two shapes' curvature fields (pass them, or set twin_curvature to "
+        "false)");
+  const int k = energy.k;
+  const int bases = static_cast<int>(std::min(src.functions.cols(), dst.functions.cols()));
+  const int kr = rule.residual_size > 0 ? std::min(rule.residual_size, bases) : k;
+  int dst_vertices = 0;
+  for (int w : dst.vertices) dst_vertices = std::max(dst_vertices, w + 1);
+  std::vector<int> dst_row(dst_vertices, -1);
+  for (size_t r = 0; r < dst.vertices.size(); ++r) dst_row[dst.vertices[r]] = static_cast<int>(r);
+  MapChoice out;
+  for (const VertexMap& m : candidates) {
+    CandidateScore score;
+    const Eigen::MatrixXd C = functional_map_of(src, dst, m, k);
+    const Eigen::MatrixXd Cr = kr == k ? C : functional_map_of(src, dst, m, kr);
+    double sum = 0, refined_sum = 0, mass = 0;
+    for (size_t r = 0; r < src.vertices.size(); ++r) {
+      const int v = src.vertices[r];
+      const int w = v < m.size() ? m(v) : -1;
+      if (w < 0 || w >= dst_vertices || dst_row[w] < 0) continue;
+      sum += src.mass(r) * (src.functions.row(r).head(kr) * Cr - dst.functions.row(dst_row[w]).head(kr)).squaredNorm();
+      if (kr != k)
+        refined_sum +=
+            src.mass(r) * (src.functions.row(r).head(k) * C - dst.functions.row(dst_row[w]).head(k)).squaredNorm();
+      mass += src.mass(r);
+    }
+    score.residual = sum / mass / kr;
+    score.refined_residual = kr == k ? score.residual : refined_sum / mass / k;
+    const double preserving = detail::commutator_energy(C, energy.Ot, energy.Os, energy.orientation_sign);
+    const double reversing = detail::commutator_energy(C, energy.Ot, energy.Os, -energy.orientation_sign);
+    score.orientation_ratio = reversing > 0 ? preserving / reversing : std::numeric_limits<double>::quiet_NaN();
+    score.energy = energy(C);
+    if (curvature) score.curvature_error = curvature_error(src, dst, *curvature, m);
+    out.scores.push_back(score);
+  }
+  auto reversed = [&](size_t c) { return out.scores[c].orientation_ratio > 1.0; };
+  bool any_preserving = false;
+  for (size_t c = 0; c < candidates.size(); ++c) any_preserving = any_preserving || !reversed(c);
+  auto eligible = [&](size_t c) { return !any_preserving || !reversed(c); };
+  // The incumbent, or the first eligible candidate if the incumbent is out; then each challenger
+  // against the one chosen so far, with the margin only against the incumbent.
+  const size_t none = candidates.size();
+  size_t chosen = eligible(0) ? 0 : none;
+  for (size_t c = 1; c < candidates.size(); ++c) {
+    if (!eligible(c)) continue;
+    if (chosen == none) {
+      chosen = c;
+      continue;
+    }
+    const bool twin = !twins || map_separation(dst_positions, dst_unit, candidates[c], candidates[chosen]) > rule.twin_separation;
+    const CandidateScore &challenger = out.scores[c], &current = out.scores[chosen];
+    const bool against_incumbent = chosen == 0;  // the margins apply only against the incumbent
+    const double margin = against_incumbent ? rule.margin : 0.0;
+    const bool wins_refined = challenger.refined_residual < (1.0 - margin) * current.refined_residual;
+    if (!(twins && twin)) {
+      // judged in energy.k functions (or, without twin_separation, in residual_size with margin)
+      const bool wins = twins ? wins_refined : challenger.residual < (1.0 - margin) * current.residual;
+      if (wins) chosen = c;
+      continue;
+    }
+    const double twin_margin = against_incumbent ? rule.twin_margin : 0.0;
+    const bool wins_residual = challenger.residual < (1.0 - twin_margin) * current.residual;
+    if (!twin_curvature) {
+      if (wins_residual) chosen = c;
+    } else if (challenger.curvature_error < current.curvature_error && (wins_residual || wins_refined)) {
+      chosen = c;
+    }
+  }
+  out.chosen = chosen == none ? 0 : chosen;
+  return out;
+}
+
+/// choose_map with MapChoiceRule{margin, residual_size}.
+inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
+                            const std::vector<VertexMap>& candidates, double margin = 0.1, int residual_size = 0) {
+  MapChoiceRule rule;
+  rule.margin = margin;
+  rule.residual_size = residual_size;
+  return choose_map(energy, src, dst, candidates, rule);
 }
 
 /// Options of flip_free_choice.

@@ -330,9 +330,11 @@ struct FlipFreeInputs {
 /// \brief The flip-free step's descriptor candidate and curvature fields over the bases of two
 /// prepared shapes; failures are reported in the result, not thrown (each is an optional second
 /// opinion: without it the refined map stands, or the residual rule alone decides).
-inline FlipFreeInputs flip_free_inputs_of(const std::shared_future<FunctionalMapEnergy>& energy, const Mesh& src_mesh,
-                                          const LaplaceBasis& src_basis, const Mesh& dst_mesh,
-                                          const LaplaceBasis& dst_basis, const PipelineOptions& o, int threads) {
+/// \param curvature  the two shapes' curvature fields (not valid: the curvature rule is off)
+inline FlipFreeInputs flip_free_inputs_of(const std::shared_future<FunctionalMapEnergy>& energy,
+                                          const std::shared_future<CurvatureFields>& curvature, const Mesh& src_mesh,
+                                          const LaplaceBasis& src_basis, const LaplaceBasis& dst_basis,
+                                          const PipelineOptions& o, int threads) {
   const auto t0 = std::chrono::steady_clock::now();
   FlipFreeInputs in;
   try {
@@ -342,8 +344,7 @@ inline FlipFreeInputs flip_free_inputs_of(const std::shared_future<FunctionalMap
     in.candidate_error = e.what();
   }
   try {
-    if (o.flip_free.curvature_margin > 0)
-      in.curvature = curvature_fields(src_mesh, src_basis, dst_mesh, dst_basis, o.flip_free.curvature);
+    if (o.flip_free.curvature_margin > 0 && curvature.valid()) in.curvature = curvature.get();
   } catch (const std::exception& e) {
     in.curvature_error = e.what();
   }
@@ -382,10 +383,21 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     energy = std::async(policy, [&] {
                return functional_map_energy(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.descriptors);
              }).share();
+  // the smoothed mean curvature of both shapes (map_choice.h): the flip-free step's curvature
+  // rule and the verification's judge of twins
+  const bool verify = spectral && o.verification.max_candidates > 1;
+  const bool twin_curvature = verify && o.verification.twin_curvature && o.verification.residual_size > 0 &&
+                              o.verification.twin_separation > 0;
+  std::shared_future<CurvatureFields> curvature;
+  if (spectral && ((o.flip_free.enabled && o.flip_free.curvature_margin > 0) || twin_curvature))
+    curvature = std::async(policy, [&] {
+                  return curvature_fields(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.curvature);
+                }).share();
   std::future<FlipFreeInputs> flip_free_inputs;
   if (spectral && o.flip_free.enabled)
-    flip_free_inputs = std::async(policy, [&, energy] {
-      return flip_free_inputs_of(energy, src.mesh, src.basis, dst.mesh, dst.basis, o, threads > 1 ? threads_each : threads);
+    flip_free_inputs = std::async(policy, [&, energy, curvature] {
+      return flip_free_inputs_of(energy, curvature, src.mesh, src.basis, dst.basis, o,
+                                 threads > 1 ? threads_each : threads);
     });
 
   // 2. MDS embeddings of the base-to-base distances (per shape) and their alignment hypotheses.
@@ -490,15 +502,27 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     }
     return seeds;
   };
-  if (spectral && o.verification.max_candidates > 1) {
+  // The curvature fields score every verified map; without them (their computation failed) twins
+  // are judged by the residual alone, and a warning says so.
+  VerificationOptions verification = o.verification;
+  const CurvatureFields* curvature_of_maps = nullptr;
+  if (curvature.valid() && (verify || o.keep_hypothesis_maps)) {
+    try {
+      curvature_of_maps = &curvature.get();
+    } catch (const std::exception& e) {
+      if (twin_curvature) out.warnings.push_back(std::string("verification without its curvature judge: ") + e.what());
+    }
+  }
+  if (!curvature_of_maps) verification.twin_curvature = false;
+  if (verify) {
     std::vector<BaseAssignment> assignments;
     for (const SpectralSolution& s : solutions) assignments.push_back(s.assignment);
     const std::vector<size_t> verified = verification_candidates(scores(), assignments, chosen, o.verification);
     if (verified.size() > 1) {
       say("verifying " + std::to_string(verified.size()) + " solutions densely");
       try {
-        const Verification v = verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(verified),
-                                           o.verification, threads, dst.mesh.V, dst.unit);
+        const Verification v = verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(verified), verification,
+                                           threads, dst.mesh.V, dst.unit, curvature_of_maps);
         for (size_t c = 0; c < verified.size(); ++c)
           out.verified.push_back({static_cast<int>(verified[c]), v.choice.scores[c]});
         chosen = verified[v.chosen];
@@ -512,8 +536,8 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     std::vector<size_t> all(solutions.size());
     std::iota(all.begin(), all.end(), size_t(0));
     try {
-      Verification v =
-          verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(all), o.verification, threads, dst.mesh.V, dst.unit);
+      Verification v = verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(all), verification, threads,
+                                   dst.mesh.V, dst.unit, curvature_of_maps);
       out.hypothesis_maps = std::move(v.screened);
       out.hypothesis_map_scores = std::move(v.choice.scores);
     } catch (const std::exception& e) {

@@ -66,6 +66,12 @@ struct VerificationOptions {
   /// the earlier one.
   double twin_separation = 0.18;
   double twin_margin = 0.05;  ///< the margin of a challenger beyond twin_separation
+  /// A twin (beyond twin_separation) must also have a lower curvature error than the chosen map,
+  /// and then wins by either residual (MapChoiceRule::twin_curvature; verify_maps then needs the
+  /// curvature fields). Measured (2026-12-18): it chooses as before on all 209 5k pairs and keeps
+  /// the truth on TOSCA michael0 -> michael11 at full resolution, which twin_separation alone
+  /// lost (bench/results/twin_curvature_2026-12-18.md).
+  bool twin_curvature = true;
   ZoomOutOptions screening = [] {
     ZoomOutOptions z;
     z.initial_size = 20;
@@ -114,12 +120,14 @@ struct Verification {
 /// \param seeds   #V(src mesh) dense maps, one per candidate
 /// \param dst_positions, dst_unit  the target mesh's #V by 3 vertices and sqrt(area) (needed with
 ///                                 options.twin_separation)
-/// \throw InvalidInputError for no seeds, a seed without a matched basis vertex, or a
-///        twin_separation without positions or unit
+/// \param curvature  the two shapes' curvature_fields over the bases' rows (needed with
+///                   options.twin_curvature and twin_separation)
+/// \throw InvalidInputError for no seeds, a seed without a matched basis vertex, a
+///        twin_separation without positions or unit, or a twin_curvature without curvature fields
 inline Verification verify_maps(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
                                 const std::vector<VertexMap>& seeds, const VerificationOptions& options,
                                 int threads = 1, const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd(),
-                                double dst_unit = 0) {
+                                double dst_unit = 0, const CurvatureFields* curvature = nullptr) {
   if (seeds.empty()) throw InvalidInputError("verify_maps: no seed map");
   // One ZoomOut per thread rather than each on every thread: its fits and basis products run on
   // one core, only its nearest-neighbour searches on several (zoomout's result does not depend
@@ -136,7 +144,8 @@ inline Verification verify_maps(const FunctionalMapEnergy& energy, const Laplace
   rule.residual_size = options.residual_size;
   rule.twin_separation = options.twin_separation;
   rule.twin_margin = options.twin_margin;
-  out.choice = choose_map(energy, src, dst, screened, rule, dst_positions, dst_unit);
+  rule.twin_curvature = options.twin_curvature;
+  out.choice = choose_map(energy, src, dst, screened, rule, dst_positions, dst_unit, curvature);
   out.chosen = out.choice.chosen;
   out.screened = std::move(screened);
   return out;
