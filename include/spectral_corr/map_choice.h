@@ -140,7 +140,7 @@ struct MapChoiceRule {
   /// functions with margin. Why: two near-isometries are what neither residual tells apart
   /// reliably. On a decimated proxy (TOSCA michael0 -> michael11 at full resolution) the residual
   /// in 150 functions preferred a wrong map to the truth by 10 % while the truth won by 12.5 % in
-  /// 30 functions and had 0.78 times the wrong map's curvature error; on the 209 5k pairs the
+  /// 30 functions and had 0.68 times the wrong map's curvature error; on the 209 5k pairs the
   /// rule chooses as twin_separation alone (bench/results/twin_curvature_2026-12-18.md).
   bool twin_curvature = false;
 };
