@@ -90,6 +90,13 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
                  "spectral refinement: largest basis size whose point map searches every target vertex; larger "
                  "ones move each image locally (0 = global in every iteration)")
       ->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option("--polish", o.polish.final_size,
+                 "last, a second ZoomOut seeded by the chosen map: its final basis size (0 = off; needs --zoomout)")
+      ->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option("--polish-start", o.polish.initial_size, "second ZoomOut: first basis size")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option("--polish-step", o.polish.step, "second ZoomOut: basis growth per iteration")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--verify", o.verification.max_candidates,
                  "solutions nearly as consistent as the chosen one, each extended to a dense map and judged by "
                  "the flip-free criterion, the chosen one included (0 or 1 = off; needs --zoomout)")

@@ -58,6 +58,9 @@ std::string describe_options(const PipelineOptions& o) {
          " zoomout=" + std::to_string(o.zoomout.initial_size) + ":" + std::to_string(o.zoomout.step) + ":" +
          std::to_string(o.zoomout.final_size) + "/" + std::to_string(o.zoomout.fit_vertices) + "/" +
          num(o.zoomout.approximation) + "/" + std::to_string(o.zoomout.global_search_size) +
+         " polish=" + std::to_string(o.polish.initial_size) + ":" + std::to_string(o.polish.step) + ":" +
+         std::to_string(o.polish.final_size) + "/" + std::to_string(o.polish.fit_vertices) + "/" +
+         num(o.polish.approximation) + "/" + std::to_string(o.polish.global_search_size) +
          " flip_free=" + flag(o.flip_free.enabled) + ":" + std::to_string(o.flip_free.descriptors.size) + ":" +
          std::to_string(o.flip_free.descriptors.descriptors.basis_size) + ":" + num(o.flip_free.margin) + ":" +
          std::to_string(o.flip_free.refinement_step) + "/" + std::to_string(o.flip_free.screening_global_size) + "/" +

@@ -64,6 +64,12 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"zoomout.fit_vertices", [](PipelineOptions& o) { o.zoomout.fit_vertices = 0; }},
       {"zoomout.approximation", [](PipelineOptions& o) { o.zoomout.approximation = 0.5; }},
       {"zoomout.global_search_size", [](PipelineOptions& o) { o.zoomout.global_search_size = 0; }},
+      {"polish.initial_size", [](PipelineOptions& o) { o.polish.initial_size = 20; }},
+      {"polish.final_size", [](PipelineOptions& o) { o.polish.final_size = 0; }},
+      {"polish.step", [](PipelineOptions& o) { o.polish.step = 5; }},
+      {"polish.fit_vertices", [](PipelineOptions& o) { o.polish.fit_vertices = 0; }},
+      {"polish.approximation", [](PipelineOptions& o) { o.polish.approximation = 0.5; }},
+      {"polish.global_search_size", [](PipelineOptions& o) { o.polish.global_search_size = 0; }},
       {"flip_free.enabled", [](PipelineOptions& o) { o.flip_free.enabled = false; }},
       {"flip_free.descriptors.size", [](PipelineOptions& o) { o.flip_free.descriptors.size = 40; }},
       {"flip_free.descriptors.descriptors.basis_size",
@@ -141,6 +147,12 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(zoomout.fit_vertices);
   SC_COMPARE(zoomout.approximation);
   SC_COMPARE(zoomout.global_search_size);
+  SC_COMPARE(polish.initial_size);
+  SC_COMPARE(polish.final_size);
+  SC_COMPARE(polish.step);
+  SC_COMPARE(polish.fit_vertices);
+  SC_COMPARE(polish.approximation);
+  SC_COMPARE(polish.global_search_size);
   SC_COMPARE(flip_free.enabled);
   SC_COMPARE(flip_free.descriptors.size);
   SC_COMPARE(flip_free.descriptors.descriptors.basis_size);

@@ -49,6 +49,18 @@
 
 namespace spectral_corr {
 
+/// The polishing ZoomOut's defaults (PipelineOptions::polish): 60 to 150 functions in steps of
+/// 10. Measured on 15 TOSCA 5k pairs, seeded by the pipeline's maps: from 20 in steps of 5
+/// 0.0131, from 40 0.0129, from 60 in steps of 10 0.0132 (the fewest iterations); unpolished
+/// 0.0142.
+inline ZoomOutOptions polish_defaults() {
+  ZoomOutOptions o;
+  o.initial_size = 60;
+  o.final_size = 150;
+  o.step = 10;
+  return o;
+}
+
 /// Every option of the pipeline, one struct per stage. One default per option: the CLI binds
 /// its flags to these fields.
 struct PipelineOptions {
@@ -80,6 +92,12 @@ struct PipelineOptions {
   /// after the spectral refinement: a descriptor functional-map candidate and the choice between
   /// it and the refined map (map_choice.h; needs zoomout on)
   FlipFreeOptions flip_free;
+  /// Last, a second ZoomOut seeded by the chosen map (final_size 0 = off; needs zoomout on). A
+  /// refined seed fits a better coarse functional map than the dense map did, so ZoomOut moves
+  /// further from it: on TOSCA 5k (15 pairs) 0.0142 -> 0.0132 mean error in 150 functions, and
+  /// a third pass changes nothing more (0.0128 -> 0.0127 at 180). It starts at 60 functions (the
+  /// layout is right by then) and moves every image locally, so it stays near its seed.
+  ZoomOutOptions polish = polish_defaults();
   /// Meshes above proxy.max_vertices are matched through a decimated proxy, the map lifted back
   /// (proxy.h; prepare_shape() and match(), not the *_with() functions over a caller's solver).
   ProxyOptions proxy;
@@ -259,6 +277,7 @@ inline LaplaceBasisOptions basis_options(const PipelineOptions& o) {
   b.size = o.zoomout.final_size;
   if (o.zoomout.final_size > 0 && o.verification.max_candidates > 1)
     b.size = std::max(b.size, o.verification.residual_size);
+  if (o.zoomout.final_size > 0) b.size = std::max(b.size, o.polish.final_size);
   return b;
 }
 
@@ -583,6 +602,14 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
       out.timings.flip_free = in.seconds + seconds_since(t0);
     }
     out.map = std::move(refined.map);
+    // 9b. The chosen map polished by a second ZoomOut (its time counts as spectral refinement).
+    if (o.polish.final_size > 0) {
+      t0 = clock::now();
+      say("polishing the map (a second ZoomOut)");
+      ZoomOutResult polished = zoomout(src.basis, dst.basis, out.map, o.polish, threads);
+      if (!polished.rejected) out.map = std::move(polished.map);
+      out.timings.spectral_refinement += seconds_since(t0);
+    }
   }
   // 10. A map of proxies: lifted to the given meshes (proxy.h).
   if (!src.proxy.empty() || !dst.proxy.empty()) {
