@@ -96,7 +96,8 @@ struct PipelineOptions {
   /// refined seed fits a better coarse functional map than the dense map did, so ZoomOut moves
   /// further from it: on TOSCA 5k (15 pairs) 0.0142 -> 0.0132 mean error in 150 functions, and
   /// a third pass changes nothing more (0.0128 -> 0.0127 at 180). It starts at 60 functions (the
-  /// layout is right by then) and moves every image locally, so it stays near its seed.
+  /// layout is right by then) and moves every image locally, so it stays near its seed. Its sizes
+  /// are clamped to the bases' (which it does not widen: 150 by default, the verification's).
   ZoomOutOptions polish = polish_defaults();
   /// Meshes above proxy.max_vertices are matched through a decimated proxy, the map lifted back
   /// (proxy.h; prepare_shape() and match(), not the *_with() functions over a caller's solver).
@@ -277,7 +278,6 @@ inline LaplaceBasisOptions basis_options(const PipelineOptions& o) {
   b.size = o.zoomout.final_size;
   if (o.zoomout.final_size > 0 && o.verification.max_candidates > 1)
     b.size = std::max(b.size, o.verification.residual_size);
-  if (o.zoomout.final_size > 0) b.size = std::max(b.size, o.polish.final_size);
   return b;
 }
 

@@ -95,7 +95,7 @@ def test_progress_callable_sees_each_stage(small_pair):
     lines = []
     spectral_corr.match(V, F, W, G, progress=lines.append, **FAST)
     assert lines[0].startswith("building geodesic solvers")
-    assert "dense map" in lines[-3] and "ZoomOut" in lines[-2] and "flip-free" in lines[-1]
+    assert "dense map" in lines[-4] and "ZoomOut" in lines[-3] and "flip-free" in lines[-2] and "polish" in lines[-1]
     assert any("sampling" in s for s in lines)
 
 
