@@ -94,8 +94,10 @@ struct PipelineOptions {
   FlipFreeOptions flip_free;
   /// Last, a second ZoomOut seeded by the chosen map (final_size 0 = off; needs zoomout on). A
   /// refined seed fits a better coarse functional map than the dense map did, so ZoomOut moves
-  /// further from it: on TOSCA 5k (15 pairs) 0.0142 -> 0.0132 mean error in 150 functions, and
-  /// a third pass changes nothing more (0.0128 -> 0.0127 at 180). It starts at 60 functions (the
+  /// further from it: mean direct error TOSCA 5k 0.0189 -> 0.0181 (48 pairs), FAUST 5k
+  /// 0.0278 -> 0.0274 (161), and a third pass changes nothing more (bench/results/
+  /// polish_2026-12-20.md). Kept unless it fits its functional map worse than its seed (1 of 48
+  /// TOSCA and 7 of 161 FAUST pairs keep the seed). It starts at 60 functions (the
   /// layout is right by then) and moves every image locally, so it stays near its seed. Its sizes
   /// are clamped to the bases' (which it does not widen: 150 by default, the verification's).
   ZoomOutOptions polish = polish_defaults();
