@@ -72,6 +72,16 @@ inline void add_method_options(CLI::App& app, sc::PipelineOptions& o) {
       ->check(CLI::Range(1, 47))->capture_default_str();
 }
 
+/// A ZoomOut's schedule as three flags: FLAG (final basis size, 0 = off), FLAG-start, FLAG-step.
+inline void add_zoomout_schedule(CLI::App& app, const std::string& flag, sc::ZoomOutOptions& z,
+                                 const std::string& what, const std::string& final_help) {
+  app.add_option(flag, z.final_size, final_help)->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option(flag + "-start", z.initial_size, what + ": first basis size")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
+  app.add_option(flag + "-step", z.step, what + ": basis growth per iteration")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
+}
+
 inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
   app.add_option("--refine", o.refinement.iterations, "anchor refinement rounds (each costs one geodesic solve per anchor)")
       ->check(CLI::Range(0, 20))->capture_default_str();
@@ -79,24 +89,14 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
       ->check(CLI::Range(3, 1000))->capture_default_str();
   app.add_flag_callback("--refine-unweighted", [&o] { o.refinement.inverse_distance_weights = false; },
                         "equal voter weights in the refinement");
-  app.add_option("--zoomout", o.zoomout.final_size,
-                 "spectral refinement: final Laplace-Beltrami basis size of ZoomOut (0 = off)")
-      ->check(CLI::Range(0, 1000))->capture_default_str();
-  app.add_option("--zoomout-start", o.zoomout.initial_size, "spectral refinement: first basis size")
-      ->check(CLI::Range(1, 1000))->capture_default_str();
-  app.add_option("--zoomout-step", o.zoomout.step, "spectral refinement: basis growth per iteration")
-      ->check(CLI::Range(1, 1000))->capture_default_str();
+  add_zoomout_schedule(app, "--zoomout", o.zoomout, "spectral refinement",
+                       "spectral refinement: final Laplace-Beltrami basis size of ZoomOut (0 = off)");
   app.add_option("--zoomout-global", o.zoomout.global_search_size,
                  "spectral refinement: largest basis size whose point map searches every target vertex; larger "
                  "ones move each image locally (0 = global in every iteration)")
       ->check(CLI::Range(0, 1000))->capture_default_str();
-  app.add_option("--polish", o.polish.final_size,
-                 "last, a second ZoomOut seeded by the chosen map: its final basis size (0 = off; needs --zoomout)")
-      ->check(CLI::Range(0, 1000))->capture_default_str();
-  app.add_option("--polish-start", o.polish.initial_size, "second ZoomOut: first basis size")
-      ->check(CLI::Range(1, 1000))->capture_default_str();
-  app.add_option("--polish-step", o.polish.step, "second ZoomOut: basis growth per iteration")
-      ->check(CLI::Range(1, 1000))->capture_default_str();
+  add_zoomout_schedule(app, "--polish", o.polish, "second ZoomOut",
+                       "last, a second ZoomOut seeded by the chosen map: its final basis size (0 = off; needs --zoomout)");
   app.add_option("--verify", o.verification.max_candidates,
                  "solutions nearly as consistent as the chosen one, each extended to a dense map and judged by "
                  "the flip-free criterion, the chosen one included (0 or 1 = off; needs --zoomout)")

@@ -32,12 +32,17 @@ VertexMap perturbed_identity(const Mesh& dst, int nearest, unsigned seed) {
   }
   return map;
 }
-}  // namespace
 
-TEST_CASE("zoomout: a perturbed map of an articulated shape in two poses gets closer to the truth") {
+/// An articulated shape in two poses (the same vertices: the truth is the identity), their
+/// 40-function bases and a perturbed identity as the seed.
+struct TwoPoses {
   const Mesh src = procedural::articulated_blob(3, 0.0, 0.0), dst = procedural::articulated_blob(3, 0.7, -0.5);
   const LaplaceBasis bs = basis_of(src, 40), bt = basis_of(dst, 40);
   const VertexMap seed = perturbed_identity(dst, 12, 3);
+};
+}  // namespace
+
+TEST_CASE_METHOD(TwoPoses, "zoomout: a perturbed map of an articulated shape in two poses gets closer to the truth") {
   ZoomOutOptions options;
   options.initial_size = 10;
   options.final_size = 40;
@@ -66,10 +71,7 @@ TEST_CASE("zoomout: a perturbed map of an articulated shape in two poses gets cl
   CHECK(mean_error(dst, zoomout(bs_plain, bt_plain, seed, options, 2).map) == Approx(global));
 }
 
-TEST_CASE("zoomout: a second pass seeded by the refined map, as the pipeline's polish, gets closer to the truth") {
-  const Mesh src = procedural::articulated_blob(3, 0.0, 0.0), dst = procedural::articulated_blob(3, 0.7, -0.5);
-  const LaplaceBasis bs = basis_of(src, 40), bt = basis_of(dst, 40);
-  const VertexMap seed = perturbed_identity(dst, 12, 3);
+TEST_CASE_METHOD(TwoPoses, "zoomout: a second pass seeded by the refined map, as the pipeline's polish, gets closer to the truth") {
   ZoomOutOptions first;
   first.initial_size = 10;
   first.final_size = 20;
