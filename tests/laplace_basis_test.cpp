@@ -1,6 +1,6 @@
 // The cotangent Laplacian and its eigenbasis (laplace_basis.h) against known answers: the unit
-// sphere's spectrum l(l+1) with multiplicity 2l+1, a flat grid's mass = its area, and the
-// generalized eigen-equation's residual.
+// sphere's spectrum l(l+1) with multiplicity 2l+1 (times its area: the basis is scaled to unit
+// area), a flat grid's mass = its area, and the generalized eigen-equation's residual.
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/laplace_basis.h>
 #include <spectral_corr/procedural_meshes.h>
@@ -60,8 +60,8 @@ TEST_CASE("laplace_basis: the unit sphere's spectrum, M-orthonormal eigenfunctio
   for (int l = 0; l <= 4; ++l)
     for (int m = 0; m < 2 * l + 1; ++m, ++j) {
       INFO("eigenvalue " << j << " (l = " << l << ")");
-      // eigenvalues in units of length_unit^-2 (the sphere's radius, 1e-120)
-      const double value = B.values(j) / (L.length_unit * L.length_unit) * 1e-240;
+      // the basis is of the sphere scaled to unit area: eigenvalues times the area, 4 pi
+      const double value = B.values(j) / (4 * M_PI);
       CHECK(value == Approx(l * (l + 1)).margin(0.02 * l * (l + 1) + 1e-9));
     }
   for (Eigen::Index i = 1; i < B.values.size(); ++i) CHECK(B.values(i) >= B.values(i - 1));
@@ -69,7 +69,11 @@ TEST_CASE("laplace_basis: the unit sphere's spectrum, M-orthonormal eigenfunctio
   CHECK((gram - Eigen::MatrixXd::Identity(25, 25)).cwiseAbs().maxCoeff() < 1e-8);
   const Eigen::MatrixXd residual =
       L.stiffness * B.functions - B.mass.asDiagonal() * B.functions * B.values.asDiagonal();
-  CHECK(residual.cwiseAbs().maxCoeff() < 1e-6);
+  CHECK(residual.cwiseAbs().maxCoeff() < 1e-6 * B.values.maxCoeff() * B.functions.cwiseAbs().maxCoeff());
+  // scaled to unit area: the mass sums to 1 (and the unscaled residual holds, W phi = lambda M phi
+  // being invariant under phi -> sqrt(a) phi, lambda -> a lambda, M -> M / a)
+  CHECK(B.mass.sum() == Approx(1.0).epsilon(1e-12));
+  CHECK((B.mass * L.mass.sum() - L.mass).cwiseAbs().maxCoeff() < 1e-12 * L.mass.maxCoeff());
 }
 
 TEST_CASE("laplace_basis: deterministic, size clamped to the vertex count") {

@@ -89,6 +89,46 @@ TEST_CASE_METHOD(TwoPoses, "zoomout: a second pass seeded by the refined map, as
   CHECK(after_twice < after_once);  // 0.0028 -> 0.0025: a larger basis from a refined seed
 }
 
+/// A strip rolled into most of a cylinder: an isometry of the flat strip that brings its vertices
+/// closer together, so cotan_laplacian's length unit (their RMS spread) shrinks and the two shapes
+/// have different areas in their own units.
+Mesh rolled_strip(const Mesh& flat, double length, double angle) {
+  Mesh m = flat;
+  const double radius = length / angle;
+  for (Eigen::Index v = 0; v < m.num_vertices(); ++v) {
+    const double t = flat.V(v, 0) / radius;
+    m.V.row(v) << radius * std::sin(t), flat.V(v, 1), radius * (1 - std::cos(t));
+  }
+  return m;
+}
+
+TEST_CASE("zoomout: a strip and its rolled copy, an isometry that changes the vertices' spread, are compared at unit area") {
+  const Mesh flat = procedural::grid(61, 9, 6.0, 0.8), rolled = rolled_strip(flat, 6.0, 1.6 * M_PI);
+  const Eigen::VectorXi all = Eigen::VectorXi::Ones(flat.num_vertices());
+  const double area_ratio = cotan_laplacian(flat, all).mass.sum() / cotan_laplacian(rolled, all).mass.sum();
+  INFO("areas in the shapes' own length units: ratio " << area_ratio);
+  REQUIRE(std::abs(std::log(area_ratio)) > std::log(1.5));  // the premise: unscaled, the bases differ
+  const LaplaceBasis bs = basis_of(flat, 30), bt = basis_of(rolled, 30);
+  CHECK(bs.mass.sum() == Approx(1.0).epsilon(1e-12));
+  CHECK(bt.mass.sum() == Approx(1.0).epsilon(1e-12));
+  for (int i = 1; i < 10; ++i) CHECK(bt.values(i) == Approx(bs.values(i)).epsilon(0.01));
+  // so ZoomOut's nearest neighbours compare like with like: a perturbed seed moves to the truth
+  // (without the scaling, functions whose amplitudes differ by the area ratio's root, 31 % of the
+  // vertices ended right; 2026-12-20)
+  const VertexMap seed = perturbed_identity(rolled, 8, 5);
+  ZoomOutOptions options;
+  options.initial_size = 10;
+  options.final_size = 30;
+  options.global_search_size = 0;
+  const ZoomOutResult r = zoomout(bs, bt, seed, options);
+  VertexMap identity(flat.num_vertices());
+  std::iota(identity.data(), identity.data() + identity.size(), 0);
+  const double seed_right = (seed.array() == identity.array()).cast<double>().mean(),
+               refined_right = (r.map.array() == identity.array()).cast<double>().mean();
+  INFO("vertices mapped to themselves: seed " << seed_right << ", refined " << refined_right);
+  CHECK(refined_right > 0.9);
+}
+
 TEST_CASE("zoomout: a rotated copy keeps the identity, and the functional map is near-diagonal") {
   const Mesh src = procedural::lobed_blob(3);
   const Eigen::Matrix3d R = Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.3, 1, 0.2).normalized()).toRotationMatrix();

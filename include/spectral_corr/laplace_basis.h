@@ -106,7 +106,7 @@ struct LaplaceBasisOptions {
 struct LaplaceBasis {
   Eigen::MatrixXd functions;  ///< #n by k, M-orthonormal (functions' M functions = I), ascending eigenvalues
   Eigen::VectorXd values;     ///< k eigenvalues, ascending (the first is ~0: the constant)
-  Eigen::VectorXd mass;       ///< #n lumped vertex areas
+  Eigen::VectorXd mass;       ///< #n lumped vertex areas, scaled so that they sum to 1 (the eigenvalues likewise: an area-normalized shape)
   std::vector<int> vertices;  ///< #n mesh vertex of each row
   /// The rows' edge graph (mesh edges between kept vertices, the stiffness matrix's pattern),
   /// compressed: row r's neighbours are neighbours[neighbour_start[r] .. neighbour_start[r + 1]).
@@ -189,7 +189,16 @@ inline LaplaceBasis laplace_basis(const CotanLaplacian& laplacian, const Laplace
     out.functions.col(j).cwiseAbs().maxCoeff(&arg);
     if (out.functions(arg, j) < 0) out.functions.col(j) = -out.functions.col(j);
   }
-  out.mass = laplacian.mass;
+  // Scaled to unit area: cotan_laplacian's length unit is the kept vertices' RMS spread, which
+  // depends on the pose (TOSCA 5k michael0 has area 5.0 in it, michael11 17.3), and functions of
+  // bases of different areas differ in amplitude (a sqrt(area) factor) and eigenvalues (an area
+  // factor). At unit area a functional map between isometric shapes is orthogonal, the nearest
+  // neighbours of ZoomOut compare like with like and the Laplacian term of the descriptor energy
+  // favours the diagonal.
+  const double area = laplacian.mass.sum();
+  out.functions *= std::sqrt(area);
+  out.values *= area;
+  out.mass = laplacian.mass / area;
   out.vertices = laplacian.vertices;
   const Eigen::SparseMatrix<double>& W = laplacian.stiffness;  // column-major, symmetric pattern
   out.neighbour_start.assign(1, 0);

@@ -38,8 +38,8 @@ namespace spectral_corr {
 /// Version of the cache file format (and of the per-shape computations it stores).
 /// 2: the Laplace–Beltrami basis. 3: its edge graph (ZoomOut's local search); the default
 /// geodesics became our heat method (a different per-shape options line anyway). 4: the proxy
-/// lift (proxy.h).
-inline constexpr std::uint32_t shape_cache_format = 4;
+/// lift (proxy.h). 5: the basis scaled to unit area (laplace_basis.h).
+inline constexpr std::uint32_t shape_cache_format = 5;
 
 /// \brief A 64-bit hash of \p bytes (word-wise FNV-style multiply and xor-shift: not
 /// cryptographic; every change confined to one 8-byte word changes it).
