@@ -138,6 +138,9 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
                  "relative curvature-error gain with which an orientation-preserving descriptor candidate also "
                  "replaces the refined map (0 = off)")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();
+  app.add_option("--flip-free-veto", o.flip_free.curvature_veto,
+                 "keep out a descriptor candidate that wins by its residual but has a higher curvature error (0 = off)")
+      ->capture_default_str();
   app.add_option("--dense-anchors", o.dense.num_anchors, "nearest anchors in each vertex's geodesic signature")
       ->check(CLI::Range(1, 1000))->capture_default_str();
   app.add_option("--orient-neighbours", o.solve.orientation.neighbours, "anchors forming triangles in the orientation vote")

@@ -95,7 +95,9 @@ std::string verbose_report(const sc::MatchResult& r) {
       << ", of the descriptor candidate " << fixed(r.flip_free_curvature_errors[1], 4) << "; "
       << (r.descriptor_map_chosen ? (r.descriptor_map_chosen_by_curvature ? "candidate chosen by its curvature"
                                                                            : "candidate chosen by its residual")
-                                  : "refined map kept")
+                                  : r.descriptor_map_vetoed_by_curvature
+                                        ? "refined map kept (the candidate's lower residual vetoed by its curvature)"
+                                        : "refined map kept")
       << "\n";
   const auto& t = r.timings;
   s << "time (s): geodesic setup " << fixed(t.geodesic_setup) << ", sampling " << fixed(t.sampling) << ", MDS+align "

@@ -65,7 +65,8 @@ std::string describe_options(const PipelineOptions& o) {
          std::to_string(o.flip_free.descriptors.descriptors.basis_size) + ":" + num(o.flip_free.margin) + ":" +
          std::to_string(o.flip_free.refinement_step) + "/" + std::to_string(o.flip_free.screening_global_size) + "/" +
          std::to_string(o.flip_free.screening_max_vertices) + "/" + num(o.flip_free.curvature_margin) + ":" +
-         num(o.flip_free.curvature_residual_ratio) + ":" + num(o.flip_free.curvature.smoothing) +
+         num(o.flip_free.curvature_residual_ratio) + ":" + num(o.flip_free.curvature.smoothing) + ":" +
+         flag(o.flip_free.curvature_veto) +
          " orient=" + std::to_string(o.solve.orientation.neighbours) + "/" + std::to_string(o.solve.orientation.skip) +
          " seed=" + std::to_string(o.seed) + " proxy=" + std::to_string(o.proxy.max_vertices) + ":" +
          std::to_string(o.proxy.vertices);

@@ -294,6 +294,31 @@ TEST_CASE("choose_flip_free: an orientation-preserving candidate that bends like
   CHECK(s.map == c.turned);
 }
 
+TEST_CASE("choose_flip_free: a candidate that wins by its residual but bends unlike the source is vetoed") {
+  // The incumbent is nearly the truth (a few vertices sent to a neighbour, so that its residual is
+  // not 0) and the candidate the creature's half-turn. A negative margin lets the candidate win by
+  // its residual whatever it is, so only the curvature veto keeps the incumbent.
+  const CurvatureRuleCase c(procedural::creature(3, 0.3, -0.2, 0.4));
+  VertexMap id = identity(c.m.num_vertices());
+  for (Eigen::Index f = 0; f < c.m.num_faces(); f += 25) id(c.m.F(f, 0)) = c.m.F(f, 1);
+  FlipFreeOptions options = c.options;
+  options.margin = -1e9;
+  const FlipFreeResult r = c.choose(id, c.turned, options);
+  REQUIRE(r.curvature_errors.size() == 2);
+  INFO("curvature errors " << r.curvature_errors[0] << ", " << r.curvature_errors[1] << "; orientation ratio "
+                           << r.choice.scores[0].orientation_ratio);
+  CHECK(r.choice.chosen == 1);  // the residual rule alone takes the candidate
+  CHECK(r.curvature_errors[1] > r.curvature_errors[0]);
+  CHECK(r.vetoed_by_curvature);
+  CHECK_FALSE(r.descriptor_map_chosen);
+  CHECK(r.map == id);
+  // without the veto, or without the fields, the residual decides
+  FlipFreeOptions no_veto = options;
+  no_veto.curvature_veto = false;
+  CHECK(c.choose(id, c.turned, no_veto).map == c.turned);
+  CHECK(c.choose(id, c.turned, options, false).map == c.turned);
+}
+
 TEST_CASE("choose_flip_free: a mirrored candidate never wins by its curvature") {
   // On a bilaterally symmetric shape the mirror bends exactly like the truth (curvature error
   // ~0), so only the orientation filter keeps it out.

@@ -81,6 +81,7 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"flip_free.curvature_margin", [](PipelineOptions& o) { o.flip_free.curvature_margin = 0.0; }},
       {"flip_free.curvature_residual_ratio", [](PipelineOptions& o) { o.flip_free.curvature_residual_ratio = 3.0; }},
       {"flip_free.curvature.smoothing", [](PipelineOptions& o) { o.flip_free.curvature.smoothing = 1e-3; }},
+      {"flip_free.curvature_veto", [](PipelineOptions& o) { o.flip_free.curvature_veto = false; }},
       {"verification.max_candidates", [](PipelineOptions& o) { o.verification.max_candidates = 2; }},
       {"verification.consistency_band", [](PipelineOptions& o) { o.verification.consistency_band = 0.8; }},
       {"verification.margin", [](PipelineOptions& o) { o.verification.margin = 0.2; }},
@@ -163,6 +164,7 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(flip_free.curvature_margin);
   SC_COMPARE(flip_free.curvature_residual_ratio);
   SC_COMPARE(flip_free.curvature.smoothing);
+  SC_COMPARE(flip_free.curvature_veto);
   SC_COMPARE(verification.max_candidates);
   SC_COMPARE(verification.consistency_band);
   SC_COMPARE(verification.margin);

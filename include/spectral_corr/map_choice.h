@@ -310,6 +310,13 @@ struct FlipFreeOptions {
   /// the map's residual, and three wrong candidates of right maps passed the curvature margin
   /// (ratios 0.66-0.70) with 2.02, 2.02 and 3.1 times it: 1.8 sits in that gap.
   double curvature_residual_ratio = 1.8;
+  /// With the curvature fields, a candidate that wins by its residual alone but has a higher
+  /// curvature error than the pipeline's map, when that map preserves orientation, is kept out
+  /// (both judges must agree, as for the verification's twins, VerificationOptions::twin_curvature;
+  /// a mirror image bends the surface alike, so a reversing map is not protected). Measured (2026-12-20, bases at
+  /// unit area): TOSCA 5k victoria0 -> victoria21, a candidate 10.6 % lower in residual and
+  /// 4.5 % higher in curvature error, 0.33 direct error against the map's 0.05.
+  bool curvature_veto = true;
   MeanCurvatureOptions curvature;  ///< the curvature fields' smoothing
   /// Basis growth per iteration of the candidate's ZoomOut (the pipeline's step is for the
   /// final map; the candidate only has to be good enough to be judged and, when chosen, accurate).
@@ -337,6 +344,7 @@ struct FlipFreeResult {
   /// curvature_error of (0) the pipeline's map and (1) the candidate (empty without curvature fields)
   std::vector<double> curvature_errors;
   bool chosen_by_curvature = false;  ///< the candidate won by its curvature error, not its residual
+  bool vetoed_by_curvature = false;  ///< the candidate won by its residual, lost by its curvature error
   double descriptor_solve_residual = 0;  ///< of the least-squares functional map
 };
 
@@ -410,7 +418,8 @@ inline void complete_outside_basis(DescriptorCandidate& candidate, const VertexM
 /// (descriptor_candidate() with the same options): choose_map, or with \p curvature (the two
 /// shapes' curvature_fields) also an orientation-preserving candidate whose curvature error is
 /// options.curvature_margin lower and a residual at most options.curvature_residual_ratio times
-/// the map's; a chosen candidate screened locally is refined again with
+/// the map's, and (options.curvature_veto) no candidate whose curvature error is higher than an
+/// orientation-preserving map's; a chosen candidate screened locally is refined again with
 /// global searches throughout.
 /// \param map  #V(src mesh) the pipeline's refined map (outside the source basis the same images
 ///             as the candidate's outside_basis: ZoomOut does not move them)
@@ -429,7 +438,13 @@ inline FlipFreeResult choose_flip_free(const FunctionalMapEnergy& energy, const 
     const bool preserving = !(out.choice.scores[1].orientation_ratio > 1.0);
     const bool smooth_enough =
         out.choice.scores[1].residual <= options.curvature_residual_ratio * out.choice.scores[0].residual;
-    if (!out.descriptor_map_chosen && preserving && smooth_enough &&
+    // (a map that reverses orientation is not protected: curvature cannot tell a mirror image)
+    const bool map_preserving = !(out.choice.scores[0].orientation_ratio > 1.0);
+    if (out.descriptor_map_chosen && options.curvature_veto && map_preserving &&
+        out.curvature_errors[1] > out.curvature_errors[0]) {
+      out.descriptor_map_chosen = false;
+      out.vetoed_by_curvature = true;
+    } else if (!out.descriptor_map_chosen && preserving && smooth_enough &&
         out.curvature_errors[1] < (1.0 - options.curvature_margin) * out.curvature_errors[0]) {
       out.descriptor_map_chosen = out.chosen_by_curvature = true;
     }

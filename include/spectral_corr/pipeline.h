@@ -175,6 +175,7 @@ struct MatchResult {
   /// the flip-free step (map_choice.h) replaced the refined map by the descriptor functional map's
   bool descriptor_map_chosen = false;
   bool descriptor_map_chosen_by_curvature = false;  ///< ... by its curvature error, not its residual
+  bool descriptor_map_vetoed_by_curvature = false;  ///< its lower residual lost to its curvature error
   /// curvature_error of the refined map and of the descriptor candidate (empty when not computed)
   std::vector<double> flip_free_curvature_errors;
   /// The solutions the dense verification judged (verification.h), the selection's choice first;
@@ -597,6 +598,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
         out.descriptor_map_chosen = c.descriptor_map_chosen;
         out.flip_free_curvature_errors = c.curvature_errors;
         out.descriptor_map_chosen_by_curvature = c.chosen_by_curvature;
+        out.descriptor_map_vetoed_by_curvature = c.vetoed_by_curvature;
         refined.map = std::move(c.map);
       } catch (const std::exception& e) {  // an optional second opinion: the refined map stands
         out.warnings.push_back(std::string("flip-free choice skipped: ") + e.what());
