@@ -46,8 +46,10 @@ def run_pair(args, key, dataset, cls, src, dst):
             return r
     t0 = time.perf_counter()
     cmd = [os.path.join(args.bin, "spectral_corr"), rb.mesh_path(dataset, src), rb.mesh_path(dataset, dst),
-           "-o", stem + ".map", "-q", "--threads", str(args.threads)] + args.extra.split()
+           "-o", stem + ".map", "-v", "--threads", str(args.threads)] + args.extra.split()
     p = subprocess.run(cmd, capture_output=True, text=True)
+    with open(stem + ".log", "w") as log:  # the run's report (hypotheses, verification, flip-free choice)
+        log.write(p.stderr)
     r = {"key": key, "dataset": dataset, "cls": cls, "src": src, "dst": dst, "seconds": time.perf_counter() - t0}
     if p.returncode != 0:
         r["error"] = f"exit {p.returncode}: {p.stderr.strip()[-300:]}"
