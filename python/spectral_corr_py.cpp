@@ -126,7 +126,7 @@ const FlagOption flag_options[] = {
 };
 constexpr const char* kGeodesics = "geodesics";
 constexpr const char* kPaper = "paper";
-/// Bools on by default: the CLI's `--flip-free 0|1`, `--verify-twin-curvature 0|1`.
+/// Bools on by default: the CLI's `--flip-free 0|1`, `--verify-twin-curvature 0|1`, `--flip-free-veto 0|1`.
 struct BoolOption {
   const char* name;
   bool& (*field)(sc::PipelineOptions&);
@@ -134,6 +134,7 @@ struct BoolOption {
 const BoolOption bool_options[] = {
     {"verify_twin_curvature", [](O& o) -> bool& { return o.verification.twin_curvature; }},
     {"flip_free", [](O& o) -> bool& { return o.flip_free.enabled; }},
+    {"flip_free_veto", [](O& o) -> bool& { return o.flip_free.curvature_veto; }},
 };
 
 std::string python_type_name(nb::handle h) { return nb::type_name(h.type()).c_str(); }
