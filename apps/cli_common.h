@@ -122,6 +122,14 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
                  "error than the chosen one's, and then wins by either residual (0 = by the residual of "
                  "--verify-residual-size alone)")
       ->capture_default_str();
+  app.add_option("--verify-joint", o.verification.joint,
+                 "judge the verified solutions by one score, their residual at --flip-free-size times their "
+                 "trimmed curvature error, with --verify-joint-margin against the chosen one; the twin options "
+                 "then do not decide (0 = the residual and twin rules)")
+      ->capture_default_str();
+  app.add_option("--verify-joint-margin", o.verification.joint_margin,
+                 "relative joint-score gain a verified solution needs to replace the chosen one")
+      ->check(CLI::Range(0.0, 1.0))->capture_default_str();
   app.add_option("--verify-margin", o.verification.margin,
                  "relative residual gain a verified solution needs to replace the chosen one")
       ->check(CLI::Range(0.0, 1.0))->capture_default_str();

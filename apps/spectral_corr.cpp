@@ -86,9 +86,16 @@ std::string verbose_report(const sc::MatchResult& r) {
     s << hypothesis_line(r.hypotheses[h], static_cast<int>(h) == r.chosen_hypothesis, h + 1);
   for (const auto& v : r.verified)
     s << "  verified hypothesis " << v.hypothesis + 1 << (v.hypothesis == r.chosen_hypothesis ? " (chosen)" : "")
-      << ": dense residual " << fixed(v.score.residual, 5) << ", orientation ratio "
+      << ": dense residual " << fixed(v.score.residual, 5)
+      << (v.score.refined_residual != v.score.residual ? " (" + fixed(v.score.refined_residual, 5) + " at --flip-free-size)"
+                                                         : "")
+      << ", orientation ratio "
       << fixed(v.score.orientation_ratio, 3) << (v.score.orientation_ratio > 1 ? " (reverses)" : "")
       << (std::isnan(v.score.curvature_error) ? "" : ", curvature error " + fixed(v.score.curvature_error, 4))
+      << (std::isnan(v.score.trimmed_curvature_error)
+              ? ""
+              : " (trimmed " + fixed(v.score.trimmed_curvature_error, 4) + "; joint score " +
+                    fixed(v.score.refined_residual * v.score.trimmed_curvature_error, 5) + ")")
       << "\n";
   if (r.flip_free_curvature_errors.size() == 2)
     s << "  flip-free choice: curvature error of the refined map " << fixed(r.flip_free_curvature_errors[0], 4)

@@ -117,6 +117,7 @@ const NumberOption<double> real_options[] = {
     {"verify_margin", [](O& o) -> double& { return o.verification.margin; }, 0.0, 1.0},
     {"verify_twin_separation", [](O& o) -> double& { return o.verification.twin_separation; }, 0.0, 10.0},
     {"verify_twin_margin", [](O& o) -> double& { return o.verification.twin_margin; }, 0.0, 1.0},
+    {"verify_joint_margin", [](O& o) -> double& { return o.verification.joint_margin; }, 0.0, 1.0},
     {"flip_free_margin", [](O& o) -> double& { return o.flip_free.margin; }, 0.0, 1.0},
     {"flip_free_curvature", [](O& o) -> double& { return o.flip_free.curvature_margin; }, 0.0, 1.0},
 };
@@ -126,13 +127,15 @@ const FlagOption flag_options[] = {
 };
 constexpr const char* kGeodesics = "geodesics";
 constexpr const char* kPaper = "paper";
-/// Bools on by default: the CLI's `--flip-free 0|1`, `--verify-twin-curvature 0|1`, `--flip-free-veto 0|1`.
+/// Bools on by default: the CLI's `--flip-free 0|1`, `--verify-twin-curvature 0|1`, `--verify-joint 0|1`,
+/// `--flip-free-veto 0|1`.
 struct BoolOption {
   const char* name;
   bool& (*field)(sc::PipelineOptions&);
 };
 const BoolOption bool_options[] = {
     {"verify_twin_curvature", [](O& o) -> bool& { return o.verification.twin_curvature; }},
+    {"verify_joint", [](O& o) -> bool& { return o.verification.joint; }},
     {"flip_free", [](O& o) -> bool& { return o.flip_free.enabled; }},
     {"flip_free_veto", [](O& o) -> bool& { return o.flip_free.curvature_veto; }},
 };

@@ -50,6 +50,8 @@ std::string describe_options(const PipelineOptions& o) {
          "/" + std::to_string(o.verification.screening.global_search_size) + ":" +
          std::to_string(o.verification.residual_size) + ":" + num(o.verification.twin_separation) + ":" +
          num(o.verification.twin_margin) + ":" + flag(o.verification.twin_curvature) +
+         (o.verification.joint ? ":joint" + num(o.verification.joint_margin) + "/" + num(o.verification.curvature_keep)
+                               : "") +
          " refine=" + std::to_string(o.refinement.iterations) +
          " refine_neighbours=" + std::to_string(o.refinement.neighbours) +
          (o.refinement.inverse_distance_weights ? "" : " refine_unweighted") +

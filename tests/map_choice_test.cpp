@@ -161,6 +161,82 @@ TEST_CASE_METHOD(BlobCandidates, "choose_map: with twin_curvature a twin wins on
   CHECK_THROWS_AS(choose_map(energy, ba, bb, maps, rule, p.b.V, unit), InvalidInputError);
 }
 
+TEST_CASE("trimmed_curvature_error: the mean squared difference over the best-fitting share of the mass") {
+  // four source rows mapped to four target rows; squared differences 0, 1, 4 and 100, masses 0.1, 0.2, 0.3, 0.4
+  LaplaceBasis src, dst;
+  src.vertices = dst.vertices = {0, 1, 2, 3};
+  src.mass = dst.mass = (Eigen::VectorXd(4) << 0.1, 0.2, 0.3, 0.4).finished();
+  CurvatureFields fields;
+  fields.src = (Eigen::VectorXd(4) << 0, 1, 2, 10).finished();
+  fields.dst = Eigen::VectorXd::Zero(4);
+  const VertexMap id = identity(4);
+  CHECK(trimmed_curvature_error(src, dst, fields, id, 1.0) == Approx(curvature_error(src, dst, fields, id)));
+  CHECK(curvature_error(src, dst, fields, id) == Approx(0.2 * 1 + 0.3 * 4 + 0.4 * 100));
+  // 65 % of the mass: the rows with differences 0, 1 and 4 (0.6 of 1.0), not the outlier
+  CHECK(trimmed_curvature_error(src, dst, fields, id, 0.65) == Approx((0.2 * 1 + 0.3 * 4) / 0.6));
+  // 0.5: the first two rows (0.3); the third would overshoot
+  CHECK(trimmed_curvature_error(src, dst, fields, id, 0.5) == Approx(0.2 / 0.3));
+  // a tiny share keeps at least the best row
+  CHECK(trimmed_curvature_error(src, dst, fields, id, 1e-6) == 0.0);
+  // unmatched rows do not count: without row 0 the smallest difference is 1
+  VertexMap partial = id;
+  partial(0) = -1;
+  CHECK(trimmed_curvature_error(src, dst, fields, partial, 0.2) == Approx(1.0));
+  CHECK_THROWS_AS(trimmed_curvature_error(src, dst, fields, id, 0.0), InvalidInputError);
+  CHECK_THROWS_AS(trimmed_curvature_error(src, dst, fields, id, 1.5), InvalidInputError);
+  CHECK_THROWS_AS(trimmed_curvature_error(src, dst, fields, VertexMap::Constant(4, -1), 0.8), InvalidInputError);
+}
+
+TEST_CASE_METHOD(BlobCandidates, "choose_map: the joint rule ranks by residual times trimmed curvature error") {
+  const double unit = std::sqrt(surface_area(p.b));
+  const double apart = map_separation(p.b.V, unit, scrambled, id);
+  MapChoiceRule rule;
+  rule.joint = true;
+  rule.joint_margin = 0.05;
+  // the twin settings that keep the scrambled incumbent (test above) do not decide under the joint rule
+  rule.margin = 1.0;
+  rule.residual_size = 40;
+  rule.twin_separation = 0.5 * apart;
+  rule.twin_margin = 1.0;
+  rule.twin_curvature = true;
+  const CurvatureFields real = curvature_fields(p.a, ba, p.b, bb);
+  const MapChoice with_real = choose_map(energy, ba, bb, maps, rule, p.b.V, unit, &real);
+  for (size_t c = 0; c < maps.size(); ++c)
+    CHECK(with_real.scores[c].trimmed_curvature_error ==
+          Approx(trimmed_curvature_error(ba, bb, real, maps[c], rule.curvature_keep)));
+  INFO("joint scores " << with_real.scores[0].refined_residual * with_real.scores[0].trimmed_curvature_error << ", "
+                       << with_real.scores[1].refined_residual * with_real.scores[1].trimmed_curvature_error);
+  CHECK(with_real.chosen == 1);  // the truth: lower in both factors
+  rule.joint = false;
+  CHECK(choose_map(energy, ba, bb, maps, rule, p.b.V, unit, &real).chosen == 0);  // the twin rule keeps the incumbent
+  rule.joint = true;
+  rule.joint_margin = 1.0;  // no challenger can beat the incumbent by 100 %
+  CHECK(choose_map(energy, ba, bb, maps, rule, p.b.V, unit, &real).chosen == 0);
+  rule.joint_margin = 0.05;
+
+  // the curvature factor decides: fields under which the scrambled map bends exactly alike
+  CurvatureFields made;
+  made.dst = bb.mass.cwiseSqrt() + p.b.V(bb.vertices, 0);
+  std::vector<int> dst_row(p.b.num_vertices(), -1);
+  for (size_t r = 0; r < bb.vertices.size(); ++r) dst_row[bb.vertices[r]] = static_cast<int>(r);
+  made.src.resize(static_cast<Eigen::Index>(ba.vertices.size()));
+  for (size_t r = 0; r < ba.vertices.size(); ++r) made.src(r) = made.dst(dst_row[scrambled(ba.vertices[r])]);
+  const MapChoice with_made = choose_map(energy, ba, bb, maps, rule, p.b.V, unit, &made);
+  REQUIRE(with_made.scores[1].refined_residual < 0.5 * with_made.scores[0].refined_residual);
+  CHECK(with_made.scores[0].trimmed_curvature_error == 0.0);
+  CHECK(with_made.chosen == 0);
+  // the residual factor decides: fields offset by a constant give both maps the same curvature error
+  CurvatureFields offset;
+  offset.dst = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(bb.vertices.size()));
+  offset.src = Eigen::VectorXd::Constant(static_cast<Eigen::Index>(ba.vertices.size()), 2.0);
+  const MapChoice with_offset = choose_map(energy, ba, bb, maps, rule, p.b.V, unit, &offset);
+  CHECK(with_offset.scores[0].trimmed_curvature_error == Approx(4.0));
+  CHECK(with_offset.scores[1].trimmed_curvature_error == Approx(4.0));
+  CHECK(with_offset.chosen == 1);
+  // a joint rule needs the fields
+  CHECK_THROWS_AS(choose_map(energy, ba, bb, maps, rule, p.b.V, unit), InvalidInputError);
+}
+
 TEST_CASE("flip_free_choice: a mirrored map of a symmetric shape is replaced by the descriptor map") {
   const Mesh m = symmetric_creature(3);
   const Mesh r = procedural::rigidly_moved(m, Eigen::AngleAxisd(1.2, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix(),

@@ -92,6 +92,9 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"verification.twin_separation", [](PipelineOptions& o) { o.verification.twin_separation = 0.3; }},
       {"verification.twin_margin", [](PipelineOptions& o) { o.verification.twin_margin = 0.2; }},
       {"verification.twin_curvature", [](PipelineOptions& o) { o.verification.twin_curvature = false; }},
+      {"verification.joint", [](PipelineOptions& o) { o.verification.joint = false; }},
+      {"verification.joint_margin", [](PipelineOptions& o) { o.verification.joint_margin = 0.2; }},
+      {"verification.curvature_keep", [](PipelineOptions& o) { o.verification.curvature_keep = 0.5; }},
       {"verification.screening.global_search_size",
        [](PipelineOptions& o) { o.verification.screening.global_search_size = 0; }},
       {"proxy.max_vertices", [](PipelineOptions& o) { o.proxy.max_vertices = 0; }},
@@ -176,6 +179,9 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(verification.twin_separation);
   SC_COMPARE(verification.twin_margin);
   SC_COMPARE(verification.twin_curvature);
+  SC_COMPARE(verification.joint);
+  SC_COMPARE(verification.joint_margin);
+  SC_COMPARE(verification.curvature_keep);
   SC_COMPARE(proxy.max_vertices);
   SC_COMPARE(proxy.vertices);
 #undef SC_COMPARE

@@ -103,11 +103,12 @@ TEST_CASE("verify_maps: a folded choice gives way to the truth, and a tie keeps 
   CHECK(c.verify({c.id, folded}).chosen == 0);
   CHECK(c.verify({c.id, c.id}).chosen == 0);
   CHECK_THROWS_AS(c.verify({}), InvalidInputError);
-  // the default rule needs the curvature fields; without its curvature judge it needs none
+  // the default rule needs the curvature fields; without its curvature judges it needs none
   const double unit = std::sqrt(surface_area(c.r));
   CHECK_THROWS_AS(verify_maps(c.energy, c.bm, c.br, {folded, c.id}, c.options, 1, c.r.V, unit), InvalidInputError);
   VerificationOptions residual_only = c.options;
   residual_only.twin_curvature = false;
+  residual_only.joint = false;
   CHECK(verify_maps(c.energy, c.bm, c.br, {folded, c.id}, residual_only, 1, c.r.V, unit).chosen == 1);
 }
 

@@ -24,6 +24,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace spectral_corr {
@@ -76,25 +77,67 @@ inline CurvatureFields curvature_fields(const Mesh& src_mesh, const LaplaceBasis
   return {field(src_mesh, src), field(dst_mesh, dst)};
 }
 
-/// \brief How differently a map bends the surface: the mass-weighted mean of (H_src(v) -
-/// H_dst(T v))^2 over the source basis rows whose image is a target basis row (lower = better).
-/// \throw InvalidInputError when no source row has such an image
-inline double curvature_error(const LaplaceBasis& src, const LaplaceBasis& dst, const CurvatureFields& curvature,
-                              const VertexMap& map) {
+namespace detail {
+/// (source row mass, squared curvature difference) of every source basis row whose image under
+/// \p map is a target basis row
+inline std::vector<std::pair<double, double>> curvature_differences(const LaplaceBasis& src, const LaplaceBasis& dst,
+                                                                   const CurvatureFields& curvature,
+                                                                   const VertexMap& map) {
   int dst_vertices = 0;
   for (int w : dst.vertices) dst_vertices = std::max(dst_vertices, w + 1);
   std::vector<int> dst_row(dst_vertices, -1);
   for (size_t r = 0; r < dst.vertices.size(); ++r) dst_row[dst.vertices[r]] = static_cast<int>(r);
-  double sum = 0, mass = 0;
+  std::vector<std::pair<double, double>> out;
+  out.reserve(src.vertices.size());
   for (size_t r = 0; r < src.vertices.size(); ++r) {
     const int v = src.vertices[r];
     const int w = v < map.size() ? map(v) : -1;
     if (w < 0 || w >= dst_vertices || dst_row[w] < 0) continue;
     const double d = curvature.src(r) - curvature.dst(dst_row[w]);
-    sum += src.mass(r) * d * d;
-    mass += src.mass(r);
+    out.emplace_back(src.mass(r), d * d);
+  }
+  return out;
+}
+}  // namespace detail
+
+/// \brief How differently a map bends the surface: the mass-weighted mean of (H_src(v) -
+/// H_dst(T v))^2 over the source basis rows whose image is a target basis row (lower = better).
+/// \throw InvalidInputError when no source row has such an image
+inline double curvature_error(const LaplaceBasis& src, const LaplaceBasis& dst, const CurvatureFields& curvature,
+                              const VertexMap& map) {
+  double sum = 0, mass = 0;
+  for (const auto& [m, d2] : detail::curvature_differences(src, dst, curvature, map)) {
+    sum += m * d2;
+    mass += m;
   }
   if (!(mass > 0)) throw InvalidInputError("curvature_error: no source vertex has an image in the target basis");
+  return sum / mass;
+}
+
+/// \brief curvature_error over the part of the map that bends alike: the mass-weighted mean of the
+/// squared differences over the rows with the smallest ones, \p keep of the mass (0 < keep <= 1).
+///
+/// Why trimmed: the mean of squares is ruled by a few regions of extreme curvature (fingers, toes,
+/// the nose) where a map a vertex off differs by a lot. On FAUST tr_reg_004 -> tr_reg_062 the true
+/// map had the highest curvature error of the four orientation-preserving candidates (18.2 against
+/// 11.3-20.0) and the lowest but one with 80 % of the mass kept.
+/// \throw InvalidInputError when no source row has an image, or keep is not in (0, 1]
+inline double trimmed_curvature_error(const LaplaceBasis& src, const LaplaceBasis& dst,
+                                      const CurvatureFields& curvature, const VertexMap& map, double keep) {
+  if (!(keep > 0 && keep <= 1))
+    throw InvalidInputError("trimmed_curvature_error: keep must be in (0, 1], got " + std::to_string(keep));
+  std::vector<std::pair<double, double>> diffs = detail::curvature_differences(src, dst, curvature, map);
+  double total = 0;
+  for (const auto& md : diffs) total += md.first;
+  if (!(total > 0))
+    throw InvalidInputError("trimmed_curvature_error: no source vertex has an image in the target basis");
+  std::sort(diffs.begin(), diffs.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  double sum = 0, mass = 0;
+  for (const auto& [m, d2] : diffs) {
+    if (mass > 0 && mass + m > keep * total) break;
+    sum += m * d2;
+    mass += m;
+  }
   return sum / mass;
 }
 
@@ -111,6 +154,8 @@ struct CandidateScore {
   double energy = 0;  ///< the whole energy at that C (reported, not used in the choice)
   /// curvature_error of the map (nan when choose_map was given no curvature fields)
   double curvature_error = std::numeric_limits<double>::quiet_NaN();
+  /// trimmed_curvature_error of the map with the rule's curvature_keep (nan likewise)
+  double trimmed_curvature_error = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Result of choose_map.
@@ -143,6 +188,19 @@ struct MapChoiceRule {
   /// 30 functions and had 0.68 times the wrong map's curvature error; on the 209 5k pairs the
   /// rule chooses as twin_separation alone (bench/results/twin_curvature_2026-12-18.md).
   bool twin_curvature = false;
+  /// Judge every challenger by one score, refined_residual (energy.k functions) times
+  /// trimmed_curvature_error (lower = better), and replace the incumbent only with a score lower
+  /// by joint_margin; residual_size and the twin rules then do not decide (choose_map needs the
+  /// curvature fields). Why: on humans the truth and its half-turned or partly flipped twins are
+  /// all near-isometries, and neither judge alone ranks them: the residual prefers a twin on some
+  /// pairs, the curvature on others, and rarely both on the same pair. Measured on the verified
+  /// candidates of FAUST 5k (161 pairs) and TOSCA 5k (48), 2026-12-20
+  /// (bench/results/joint_judge_2026-12-20.md): among orientation-preserving candidates the
+  /// product picks a right map wherever one exists; the residual in 150 functions alone failed on
+  /// 4 FAUST pairs, the twin rules on 5.
+  bool joint = false;
+  double joint_margin = 0.05;  ///< the margin of a challenger against the incumbent in the joint score
+  double curvature_keep = 0.8;  ///< the mass fraction trimmed_curvature_error keeps
 };
 
 /// \brief How far apart two maps into one target are: the mean distance between the images of a
@@ -168,6 +226,10 @@ inline double map_separation(const Eigen::MatrixXd& dst_positions, double unit, 
 /// unless all do; among the rest the lowest residual, but a challenger replaces candidate 0
 /// (the incumbent) only with a residual lower by the factor \p margin (< (1 - margin) times).
 ///
+/// With rule.joint the eligible candidates are ranked by refined_residual times
+/// trimmed_curvature_error instead (MapChoiceRule::joint), with rule.joint_margin against the
+/// incumbent.
+///
 /// The residual after ZoomOut separates the half-turned human from the true map (a half-turn is
 /// only nearly an isometry: feet, face and hands do not fit), the orientation ratio the mirror
 /// (which fits as well as the truth).
@@ -179,9 +241,10 @@ inline double map_separation(const Eigen::MatrixXd& dst_positions, double unit, 
 ///                       separations are measured in (the target's sqrt(area)); needed with
 ///                       rule.twin_separation
 /// \param curvature  the two shapes' curvature_fields over the bases' rows: each score's
-///                   curvature_error; needed with rule.twin_curvature
+///                   curvature errors; needed with rule.twin_curvature or rule.joint
 /// \throw InvalidInputError for no candidates, a candidate without any matched basis vertex, a
-///        twin_separation without positions or unit, or a twin_curvature without curvature fields
+///        twin_separation without positions or unit, a twin_curvature or joint rule without
+///        curvature fields, or a curvature_keep outside (0, 1]
 inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
                             const std::vector<VertexMap>& candidates, const MapChoiceRule& rule,
                             const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd(), double dst_unit = 0,
@@ -192,7 +255,10 @@ inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasi
     throw InvalidInputError(
         "choose_map: a twin separation needs the target's vertex positions and length unit (pass them, or set "
         "twin_separation to 0)");
-  const bool twin_curvature = twins && rule.twin_curvature;
+  const bool twin_curvature = twins && rule.twin_curvature && !rule.joint;
+  if (rule.joint && !curvature)
+    throw InvalidInputError(
+        "choose_map: the joint rule needs the two shapes' curvature fields (pass them, or set joint to false)");
   if (twin_curvature && !curvature)
     throw InvalidInputError(
         "choose_map: twin_curvature needs the two shapes' curvature fields (pass them, or set twin_curvature to "
@@ -226,7 +292,10 @@ inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasi
     const double reversing = detail::commutator_energy(C, energy.Ot, energy.Os, -energy.orientation_sign);
     score.orientation_ratio = reversing > 0 ? preserving / reversing : std::numeric_limits<double>::quiet_NaN();
     score.energy = energy(C);
-    if (curvature) score.curvature_error = curvature_error(src, dst, *curvature, m);
+    if (curvature) {
+      score.curvature_error = curvature_error(src, dst, *curvature, m);
+      score.trimmed_curvature_error = trimmed_curvature_error(src, dst, *curvature, m, rule.curvature_keep);
+    }
     out.scores.push_back(score);
   }
   auto reversed = [&](size_t c) { return out.scores[c].orientation_ratio > 1.0; };
@@ -237,10 +306,16 @@ inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasi
   // against the one chosen so far, with the margin only against the incumbent.
   const size_t none = candidates.size();
   size_t chosen = eligible(0) ? 0 : none;
+  auto joint_score = [&](size_t c) { return out.scores[c].refined_residual * out.scores[c].trimmed_curvature_error; };
   for (size_t c = 1; c < candidates.size(); ++c) {
     if (!eligible(c)) continue;
     if (chosen == none) {
       chosen = c;
+      continue;
+    }
+    if (rule.joint) {
+      const double margin = chosen == 0 ? rule.joint_margin : 0.0;
+      if (joint_score(c) < (1.0 - margin) * joint_score(chosen)) chosen = c;
       continue;
     }
     const bool twin = !twins || map_separation(dst_positions, dst_unit, candidates[c], candidates[chosen]) > rule.twin_separation;

@@ -408,10 +408,11 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   // the smoothed mean curvature of both shapes (map_choice.h): the flip-free step's curvature
   // rule and the verification's judge of twins
   const bool verify = spectral && o.verification.max_candidates > 1;
-  const bool twin_curvature = verify && o.verification.twin_curvature && o.verification.residual_size > 0 &&
-                              o.verification.twin_separation > 0;
+  const bool curvature_judge = verify && (o.verification.joint || (o.verification.twin_curvature &&
+                                                                  o.verification.residual_size > 0 &&
+                                                                  o.verification.twin_separation > 0));
   std::shared_future<CurvatureFields> curvature;
-  if (spectral && ((o.flip_free.enabled && o.flip_free.curvature_margin > 0) || twin_curvature))
+  if (spectral && ((o.flip_free.enabled && o.flip_free.curvature_margin > 0) || curvature_judge))
     curvature = std::async(policy, [&] {
                   return curvature_fields(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.curvature);
                 }).share();
@@ -532,10 +533,10 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     try {
       curvature_of_maps = &curvature.get();
     } catch (const std::exception& e) {
-      if (twin_curvature) out.warnings.push_back(std::string("verification without its curvature judge: ") + e.what());
+      if (curvature_judge) out.warnings.push_back(std::string("verification without its curvature judge: ") + e.what());
     }
   }
-  if (!curvature_of_maps) verification.twin_curvature = false;
+  if (!curvature_of_maps) verification.twin_curvature = verification.joint = false;
   if (verify) {
     std::vector<BaseAssignment> assignments;
     for (const SpectralSolution& s : solutions) assignments.push_back(s.assignment);

@@ -72,6 +72,17 @@ struct VerificationOptions {
   /// the truth on TOSCA michael0 -> michael11 at full resolution, which twin_separation alone
   /// lost (bench/results/twin_curvature_2026-12-18.md).
   bool twin_curvature = true;
+  /// Rank the screened maps by their residual in the energy's 30 functions times their trimmed
+  /// curvature error (MapChoiceRule::joint, with joint_margin against the selection's choice and
+  /// curvature_keep of the mass); residual_size and the twin rules then do not decide. Measured
+  /// on the verified candidates of FAUST 5k (161 pairs) and TOSCA 5k (48), 2026-12-20
+  /// (bench/results/joint_judge_2026-12-20.md): a right map is chosen wherever one is among them.
+  /// The margins it tolerates: a switch to the truth needed joint_margin < 0.12 (FAUST
+  /// tr_reg_013 -> tr_reg_032), and no wrong switch happened at any margin; with 90 % of the mass
+  /// kept a wrong one (TOSCA cat0 -> cat9) did below 0.048.
+  bool joint = true;
+  double joint_margin = 0.05;
+  double curvature_keep = 0.8;
   ZoomOutOptions screening = [] {
     ZoomOutOptions z;
     z.initial_size = 20;
@@ -121,7 +132,7 @@ struct Verification {
 /// \param dst_positions, dst_unit  the target mesh's #V by 3 vertices and sqrt(area) (needed with
 ///                                 options.twin_separation)
 /// \param curvature  the two shapes' curvature_fields over the bases' rows (needed with
-///                   options.twin_curvature and twin_separation)
+///                   options.joint, and with options.twin_curvature and twin_separation)
 /// \throw InvalidInputError for no seeds, a seed without a matched basis vertex, a
 ///        twin_separation without positions or unit, or a twin_curvature without curvature fields
 inline Verification verify_maps(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
@@ -145,6 +156,9 @@ inline Verification verify_maps(const FunctionalMapEnergy& energy, const Laplace
   rule.twin_separation = options.twin_separation;
   rule.twin_margin = options.twin_margin;
   rule.twin_curvature = options.twin_curvature;
+  rule.joint = options.joint;
+  rule.joint_margin = options.joint_margin;
+  rule.curvature_keep = options.curvature_keep;
   out.choice = choose_map(energy, src, dst, screened, rule, dst_positions, dst_unit, curvature);
   out.chosen = out.choice.chosen;
   out.screened = std::move(screened);

@@ -174,7 +174,8 @@ def match(*meshes, progress=None, **options) -> MatchResult:
     "heat-direct", "exact", "fast-heat"), hypotheses, reassign, orient_rounds, improve_hypotheses,
     symmetry_maps, opposite_rounds, self_alignments, refine, refine_neighbours, refine_unweighted, zoomout,
     zoomout_start, zoomout_step, zoomout_global, polish, polish_start, polish_step, verify, verify_size, verify_residual_size, verify_twin_separation,
-    verify_twin_margin, verify_twin_curvature (bool), verify_margin, flip_free (bool),
+    verify_twin_margin, verify_twin_curvature (bool), verify_joint (bool), verify_joint_margin,
+    verify_margin, flip_free (bool),
     flip_free_size, flip_free_margin, flip_free_curvature, flip_free_veto (bool),
     dense_anchors, orient_neighbours, orient_skip, proxy_above, proxy_vertices, seed, threads, paper.
     ``progress``: optional callable, called with a short line at the start of each stage.
