@@ -50,6 +50,28 @@ TEST_CASE("verification_candidates: the chosen solution first, then those within
   CHECK_THROWS_AS(verification_candidates(scores, a, 6, o), InvalidInputError);
 }
 
+TEST_CASE("verification_candidates: the twins come right after the chosen solution, if within the band") {
+  const std::vector<SolutionScore> scores = {scored(0.050), scored(0.056), scored(0.030), scored(0.054),
+                                             scored(0.055), scored(0.052)};
+  const std::vector<BaseAssignment> a = {assignment({0, 1}, {0, 1}), assignment({0, 1}, {1, 0}),
+                                         assignment({0, 1}, {1, 1}), assignment({0, 1}, {0, 0}),
+                                         assignment({0, 1}, {1, 0}),  // equals solution 1
+                                         assignment({0, 1}, {2, 3})};
+  VerificationOptions o;
+  o.consistency_band = 0.9;  // of the chosen one's 0.054: at least 0.0486
+  o.max_candidates = 3;
+  // without twins the two most consistent others; twin 0 (0.050, the least consistent in the
+  // band) takes the first place after the chosen one
+  CHECK(verification_candidates(scores, a, 3, o) == std::vector<size_t>{3, 1, 5});
+  CHECK(verification_candidates(scores, a, 3, o, {0}) == std::vector<size_t>{3, 0, 1});
+  // a twin below the band is not verified; a twin equal to a taken solution only once
+  CHECK(verification_candidates(scores, a, 3, o, {2}) == std::vector<size_t>{3, 1, 5});
+  CHECK(verification_candidates(scores, a, 3, o, {4, 1}) == std::vector<size_t>{3, 4, 5});
+  // the chosen solution as a twin changes nothing
+  CHECK(verification_candidates(scores, a, 3, o, {3}) == std::vector<size_t>{3, 1, 5});
+  CHECK_THROWS_AS(verification_candidates(scores, a, 3, o, {6}), InvalidInputError);
+}
+
 namespace {
 /// The symmetric creature against a rigidly moved copy (the truth: the identity), with both
 /// shapes' bases, the flip-free energy and the identity and mirror maps.

@@ -469,6 +469,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   // 4. The most consistent solution's twin of the other orientation (reassignment.h), then the
   // compositions of both with the source's self-maps (symmetry.h).
   std::vector<BaseAssignment> composed_from{solutions[most_consistent(scores())].assignment};
+  std::vector<size_t> twins;  // each composed_from solution composed with the most consistent self-map
   if (o.symmetry.opposite_rounds > 0) {
     say("cleaning the most consistent solution towards the other orientation");
     const size_t best = most_consistent(scores());
@@ -491,9 +492,11 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     const std::vector<SelfMap> self_maps = self_maps_found.get();
     sets.clear();
     reports.clear();
-    for (const BaseAssignment& phi : composed_from)
-      for (ComposedCandidates& c : composed_candidates(phi, self_maps, E.dst_distances, out.num_src_samples,
-                                                       o.candidates.k, o.symmetry)) {
+    for (const BaseAssignment& phi : composed_from) {
+      std::vector<ComposedCandidates> compositions =
+          composed_candidates(phi, self_maps, E.dst_distances, out.num_src_samples, o.candidates.k, o.symmetry);
+      if (!compositions.empty()) twins.push_back(solutions.size() + sets.size());  // with the best self-map
+      for (ComposedCandidates& c : compositions) {
         HypothesisReport report;
         report.chamfer = std::numeric_limits<double>::quiet_NaN();  // not from an alignment
         report.symmetry_composed = true;
@@ -501,6 +504,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
         reports.push_back(report);
         sets.push_back(std::move(c.candidates));
       }
+    }
     solve_batch(sets, reports, 0);  // each composition is a candidate in its own right
   }
 
@@ -540,7 +544,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   if (verify) {
     std::vector<BaseAssignment> assignments;
     for (const SpectralSolution& s : solutions) assignments.push_back(s.assignment);
-    const std::vector<size_t> verified = verification_candidates(scores(), assignments, chosen, o.verification);
+    const std::vector<size_t> verified = verification_candidates(scores(), assignments, chosen, o.verification, twins);
     if (verified.size() > 1) {
       say("verifying " + std::to_string(verified.size()) + " solutions densely");
       try {

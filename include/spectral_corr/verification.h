@@ -92,20 +92,31 @@ struct VerificationOptions {
   }();
 };
 
-/// \brief The solutions to verify: \p chosen first, then the others whose consistency is at least
-/// options.consistency_band times the chosen one's, most consistent first, skipping a solution
-/// whose assignment equals one already taken; at most options.max_candidates in all.
+/// \brief The solutions to verify: \p chosen first, then those of \p twins within the band, then
+/// the others whose consistency is at least options.consistency_band times the chosen one's, most
+/// consistent first, skipping a solution whose assignment equals one already taken; at most
+/// options.max_candidates in all.
+/// \param twins  solutions verified before the others in the band, whatever their rank: the
+///               pipeline passes the most consistent solutions composed with the source's most
+///               consistent self-map. Such a twin is often the truth when its seed is a mirror,
+///               but a twin's consistency is a few percent lower than its seed's, so more
+///               consistent wrong solutions could fill the places before it (FAUST tr_reg_044 ->
+///               tr_reg_046: the true twin ranked 9th of 15, at 0.92 of the chosen one's).
 inline std::vector<size_t> verification_candidates(const std::vector<SolutionScore>& scores,
                                                    const std::vector<BaseAssignment>& assignments, size_t chosen,
-                                                   const VerificationOptions& options) {
+                                                   const VerificationOptions& options,
+                                                   const std::vector<size_t>& twins = {}) {
   if (chosen >= scores.size() || scores.size() != assignments.size())
     throw InvalidInputError("verification_candidates: chosen index or assignment count does not match the scores");
+  for (size_t t : twins)
+    if (t >= scores.size()) throw InvalidInputError("verification_candidates: a twin index is not a solution");
   std::vector<size_t> out = {chosen};
   if (options.max_candidates <= 1) return out;
   std::vector<size_t> order(scores.size());
   std::iota(order.begin(), order.end(), size_t(0));
   std::stable_sort(order.begin(), order.end(),
                    [&](size_t a, size_t b) { return scores[a].consistency > scores[b].consistency; });
+  order.insert(order.begin(), twins.begin(), twins.end());
   const double floor = options.consistency_band * scores[chosen].consistency;
   auto same = [&](size_t a, size_t b) {
     return assignments[a].src == assignments[b].src && assignments[a].dst == assignments[b].dst;
