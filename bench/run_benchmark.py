@@ -389,6 +389,24 @@ def write_report(args, recs, out_dir, meta, figures):
                           ratio(so["mean_direct"], sp["mean_direct"]), ratio(so["time_median_s"], sp["time_median_s"]),
                           ratio(so["compute_median_s"], sp["compute_median_s"]),
                           ratio(so["peak_rss_mb"], sp["peak_rss_mb"])])
+    # the per-pair criterion: on how many pairs is our direct error at most pyFM's
+    hrows = []
+    for ds in summary:
+        both = [r for r in recs if r["dataset"] == ds and ok(r.get("ours")) and ok(r.get("peer"))]
+        if not both:
+            continue
+        d = [(r["ours"]["eval"]["mean_direct"], r["peer"]["eval"]["mean_direct"]) for r in both]
+        n = len(d)
+        at_most = sum(o <= p for o, p in d)
+        within10 = sum(o <= 1.1 * p for o, p in d)
+        summary[ds]["head_to_head"] = {"pairs": n, "at_least_as_accurate": at_most, "within_10_percent": within10}
+        hrows.append([ds, str(n), f"{at_most} ({100.0 * at_most / n:.0f}%)", f"{within10} ({100.0 * within10 / n:.0f}%)",
+                      str(sum(o > 0.1 for o, _ in d)), str(sum(p > 0.1 for _, p in d))])
+    if hrows:
+        lines += ["Per pair, direct errors (flips not accepted), on the pairs both ran:", "",
+                  md_table(["dataset", "pairs", "spectral_corr at least as accurate as pyFM",
+                            "within 10% of pyFM or better", "spectral_corr direct > 0.1", "pyFM direct > 0.1"],
+                           hrows), ""]
     if rrows:
         lines += ["Ratios spectral_corr ÷ pyFM on the pairs both ran (error: mean over pairs; time: median "
                   "over pairs; compute = without I/O and start-up):", "",
