@@ -49,15 +49,19 @@
 
 namespace spectral_corr {
 
-/// The polishing ZoomOut's defaults (PipelineOptions::polish): 60 to 150 functions in steps of
-/// 10. Measured on 15 TOSCA 5k pairs, seeded by the pipeline's maps: from 20 in steps of 5
-/// 0.0131, from 40 0.0129, from 60 in steps of 10 0.0132 (the fewest iterations); unpolished
-/// 0.0142.
+/// The polishing ZoomOut's defaults (PipelineOptions::polish): 20 to 150 functions in steps of
+/// 10, every vertex fitted. Measured (2026-12-20, 8 TOSCA 5k pairs, one per class but two cats,
+/// seeded by the polished maps of the earlier default, Euclidean error): a pass from 60 with 2000
+/// fit vertices 0.0182 -> 0.0179; from 20 with 2000 0.0173; from 20 with all vertices 0.0167
+/// (0.0164 in steps of 5, twice the iterations); on 9 FAUST pairs 0.0165 -> 0.0163. The coarse
+/// functional maps of a refined seed fix the layout better than the dense map's did, and the
+/// 2000-row fit of the intermediate iterations left part of that gain unused.
 inline ZoomOutOptions polish_defaults() {
   ZoomOutOptions o;
-  o.initial_size = 60;
+  o.initial_size = 20;
   o.final_size = 150;
   o.step = 10;
+  o.fit_vertices = 0;
   return o;
 }
 
@@ -97,8 +101,8 @@ struct PipelineOptions {
   /// further from it: mean direct error TOSCA 5k 0.0189 -> 0.0181 (48 pairs), FAUST 5k
   /// 0.0278 -> 0.0274 (161), and a third pass changes nothing more (bench/results/
   /// polish_2026-12-20.md). Kept unless it fits its functional map worse than its seed (1 of 48
-  /// TOSCA and 7 of 161 FAUST pairs keep the seed). It starts at 60 functions (the
-  /// layout is right by then) and moves every image locally, so it stays near its seed. Its sizes
+  /// TOSCA and 7 of 161 FAUST pairs keep the seed). It searches globally up to 30 functions, as the
+  /// first one does, then moves every image locally, and fits every vertex. Its sizes
   /// are clamped to the bases' (which it does not widen: 150 by default, the verification's).
   ZoomOutOptions polish = polish_defaults();
   /// Meshes above proxy.max_vertices are matched through a decimated proxy, the map lifted back
