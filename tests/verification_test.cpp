@@ -26,15 +26,20 @@ BaseAssignment assignment(std::vector<int> src, std::vector<int> dst) {
   a.dst = std::move(dst);
   return a;
 }
+/// Six solutions: consistencies 0.050, 0.056, 0.030, 0.054, 0.055, 0.052; solution 4's
+/// assignment equals solution 1's.
+std::vector<SolutionScore> band_scores() {
+  return {scored(0.050), scored(0.056), scored(0.030), scored(0.054), scored(0.055), scored(0.052)};
+}
+std::vector<BaseAssignment> band_assignments() {
+  return {assignment({0, 1}, {0, 1}), assignment({0, 1}, {1, 0}), assignment({0, 1}, {1, 1}),
+          assignment({0, 1}, {0, 0}), assignment({0, 1}, {1, 0}), assignment({0, 1}, {2, 3})};
+}
 }  // namespace
 
 TEST_CASE("verification_candidates: the chosen solution first, then those within the band, distinct, at most the count") {
-  const std::vector<SolutionScore> scores = {scored(0.050), scored(0.056), scored(0.030), scored(0.054),
-                                             scored(0.055), scored(0.052)};
-  const std::vector<BaseAssignment> a = {assignment({0, 1}, {0, 1}), assignment({0, 1}, {1, 0}),
-                                         assignment({0, 1}, {1, 1}), assignment({0, 1}, {0, 0}),
-                                         assignment({0, 1}, {1, 0}),  // equals solution 1
-                                         assignment({0, 1}, {2, 3})};
+  const std::vector<SolutionScore> scores = band_scores();
+  const std::vector<BaseAssignment> a = band_assignments();
   VerificationOptions o;
   o.consistency_band = 0.9;  // of the chosen one's 0.054: at least 0.0486
   o.max_candidates = 6;
@@ -51,12 +56,8 @@ TEST_CASE("verification_candidates: the chosen solution first, then those within
 }
 
 TEST_CASE("verification_candidates: the twins come right after the chosen solution, if within the band") {
-  const std::vector<SolutionScore> scores = {scored(0.050), scored(0.056), scored(0.030), scored(0.054),
-                                             scored(0.055), scored(0.052)};
-  const std::vector<BaseAssignment> a = {assignment({0, 1}, {0, 1}), assignment({0, 1}, {1, 0}),
-                                         assignment({0, 1}, {1, 1}), assignment({0, 1}, {0, 0}),
-                                         assignment({0, 1}, {1, 0}),  // equals solution 1
-                                         assignment({0, 1}, {2, 3})};
+  const std::vector<SolutionScore> scores = band_scores();
+  const std::vector<BaseAssignment> a = band_assignments();
   VerificationOptions o;
   o.consistency_band = 0.9;  // of the chosen one's 0.054: at least 0.0486
   o.max_candidates = 3;
