@@ -35,14 +35,18 @@ std::vector<BaseAssignment> band_assignments() {
   return {assignment({0, 1}, {0, 1}), assignment({0, 1}, {1, 0}), assignment({0, 1}, {1, 1}),
           assignment({0, 1}, {0, 0}), assignment({0, 1}, {1, 0}), assignment({0, 1}, {2, 3})};
 }
+VerificationOptions band_options(int max_candidates) {
+  VerificationOptions o;
+  o.consistency_band = 0.9;  // of the chosen one's 0.054 (solution 3): at least 0.0486
+  o.max_candidates = max_candidates;
+  return o;
+}
 }  // namespace
 
 TEST_CASE("verification_candidates: the chosen solution first, then those within the band, distinct, at most the count") {
   const std::vector<SolutionScore> scores = band_scores();
   const std::vector<BaseAssignment> a = band_assignments();
-  VerificationOptions o;
-  o.consistency_band = 0.9;  // of the chosen one's 0.054: at least 0.0486
-  o.max_candidates = 6;
+  VerificationOptions o = band_options(6);
   // chosen 3; then by consistency 1 (0.056), 4 (0.055, same as 1: skipped), 5 (0.052), 0 (0.050); 2 is out
   CHECK(verification_candidates(scores, a, 3, o) == std::vector<size_t>{3, 1, 5, 0});
   o.max_candidates = 2;
@@ -58,9 +62,7 @@ TEST_CASE("verification_candidates: the chosen solution first, then those within
 TEST_CASE("verification_candidates: the twins come right after the chosen solution, if within the band") {
   const std::vector<SolutionScore> scores = band_scores();
   const std::vector<BaseAssignment> a = band_assignments();
-  VerificationOptions o;
-  o.consistency_band = 0.9;  // of the chosen one's 0.054: at least 0.0486
-  o.max_candidates = 3;
+  VerificationOptions o = band_options(3);
   // without twins the two most consistent others; twin 0 (0.050, the least consistent in the
   // band) takes the first place after the chosen one
   CHECK(verification_candidates(scores, a, 3, o) == std::vector<size_t>{3, 1, 5});
