@@ -170,6 +170,17 @@ TEST_CASE("zoomout: the refined map fits its functional map better than the seed
     scrambled(v) = static_cast<int>(rng() % dst.num_vertices());
   }
   CHECK(spectral_residual(bs, bt, identity, 30) < 0.1 * spectral_residual(bs, bt, scrambled, 30));
+  // several maps at once: each as alone, also when their rows differ (a map with unmatched rows
+  // between two complete ones: the shared factorization must not be reused across row sets)
+  VertexMap partial = scrambled;
+  for (Eigen::Index v = 0; v < partial.size(); v += 3) partial(v) = -1;
+  const std::vector<double> together = spectral_residuals(bs, bt, {&identity, &partial, &scrambled, &identity}, 30);
+  REQUIRE(together.size() == 4);
+  CHECK(together[0] == Approx(spectral_residual(bs, bt, identity, 30)).epsilon(1e-12));
+  CHECK(together[1] == Approx(spectral_residual(bs, bt, partial, 30)).epsilon(1e-12));
+  CHECK(together[2] == Approx(spectral_residual(bs, bt, scrambled, 30)).epsilon(1e-12));
+  CHECK(together[3] == Approx(together[0]).epsilon(1e-12));
+  CHECK(together[1] != Approx(together[2]).epsilon(1e-3));
   // a seed already at the optimum is kept as it is (rejected or not, the map is the seed's)
   options.initial_size = 30;
   CHECK(zoomout(bs, bt, identity, options).map == identity);

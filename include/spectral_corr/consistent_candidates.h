@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace spectral_corr {
@@ -50,6 +51,17 @@ CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::Ma
   }
   std::vector<int> own(ns, -1);  // anchor index of source i, if matched
   for (int l = 0; l < m; ++l) own[a.src[l]] = l;
+  // Each anchor's target distances, sorted: pair_affinity(gs, gt) is exactly 0 unless
+  // |gs - gt| < c + relative_tolerance * gs, so for a source distance gs only the targets in
+  // that window of the anchor's sorted column can add to the support (about a tenth of them on
+  // TOSCA and FAUST). Non-finite distances never contribute and are left out.
+  std::vector<std::vector<std::pair<double, int>>> by_distance(m);
+  for (int l = 0; l < m; ++l) {
+    by_distance[l].reserve(nt);
+    for (int j = 0; j < nt; ++j)
+      if (std::isfinite(sig_t(j, l))) by_distance[l].emplace_back(sig_t(j, l), j);
+    std::sort(by_distance[l].begin(), by_distance[l].end());
+  }
   std::vector<int> ps, pd;
   ps.reserve(static_cast<size_t>(ns) * k);
   pd.reserve(static_cast<size_t>(ns) * k);
@@ -61,11 +73,17 @@ CandidateSet candidates_from_assignment(const BaseAssignment& a, const Eigen::Ma
     near.clear();
     for (int l = 0; l < m; ++l)
       if (!(sig_s(i, l) > params.max_src_distance)) near.push_back(l);
-    // support(j) accumulated anchor by anchor (each j still sums its terms in ascending l)
+    // support(j) accumulated anchor by anchor (each j still sums its terms in ascending l), over
+    // the window of targets that can be non-zero, widened by a relative 1e-9 so that rounding in
+    // its bounds never drops a term (the terms just outside it are evaluated, and are 0)
     support.setZero();
     for (int l : near) {
       const double gs = sig_s(i, l);
-      for (int j = 0; j < nt; ++j) support(j) += pair_affinity(gs, sig_t(j, l), params);
+      const double reach = (params.c + params.relative_tolerance * std::abs(gs)) * (1 + 1e-9) + 1e-12 * std::abs(gs);
+      const auto& column = by_distance[l];
+      auto first = std::lower_bound(column.begin(), column.end(), std::make_pair(gs - reach, -1));
+      for (auto it = first; it != column.end() && !(it->first > gs + reach); ++it)
+        support(it->second) += pair_affinity(gs, it->first, params);
     }
     positive.clear();
     for (int j = 0; j < nt; ++j) {

@@ -60,25 +60,47 @@ struct ZoomOutResult {
   bool rejected = false;  ///< the refined map fitted its own functional map worse than the seed: seed kept
 };
 
-/// \brief How far a map is from being a functional map in the first \p k eigenfunctions:
-/// min over C of sum_v mass(v) |Φs[v] C - Φt[T(v)]|^2, over the source rows with an image,
+/// \brief How far maps are from being functional maps in the first \p k eigenfunctions: for each
+/// image, min over C of sum_v mass(v) |Φs[v] C - Φt[T(v)]|^2, over the source rows with an image,
 /// divided by their mass and by k (0 for a map that pulls the k target functions back into the
-/// span of the k source ones; ~2 for unrelated functions).
+/// span of the k source ones; ~2 for unrelated functions). Images with the same rows share one
+/// factorization of the normal equations.
+/// \param images  each #ns target basis row of each source basis row (-1: none)
+inline std::vector<double> spectral_residuals(const LaplaceBasis& src, const LaplaceBasis& dst,
+                                              const std::vector<const Eigen::VectorXi*>& images, int k) {
+  std::vector<double> out;
+  std::vector<int> rows, previous_rows;
+  Eigen::MatrixXd A, AtW;
+  Eigen::VectorXd weight;
+  Eigen::LDLT<Eigen::MatrixXd> gram;
+  for (const Eigen::VectorXi* image_ptr : images) {
+    const Eigen::VectorXi& image = *image_ptr;
+    rows.clear();
+    for (Eigen::Index r = 0; r < image.size(); ++r)
+      if (image(r) >= 0) rows.push_back(static_cast<int>(r));
+    if (out.empty() || rows != previous_rows) {
+      A.resize(rows.size(), k);
+      weight.resize(rows.size());
+      for (size_t i = 0; i < rows.size(); ++i) {
+        A.row(i) = src.functions.row(rows[i]).head(k);
+        weight(i) = src.mass(rows[i]);
+      }
+      AtW = A.transpose() * weight.asDiagonal();
+      gram.compute(AtW * A);
+      previous_rows = rows;
+    }
+    Eigen::MatrixXd B(rows.size(), k);
+    for (size_t i = 0; i < rows.size(); ++i) B.row(i) = dst.functions.row(image(rows[i])).head(k);
+    const Eigen::MatrixXd C = gram.solve(AtW * B);
+    out.push_back((weight.asDiagonal() * (A * C - B).rowwise().squaredNorm()).sum() / weight.sum() / k);
+  }
+  return out;
+}
+
+/// \brief spectral_residuals() of one map.
 /// \param image  #ns target basis row of each source basis row (-1: none)
 inline double spectral_residual(const LaplaceBasis& src, const LaplaceBasis& dst, const Eigen::VectorXi& image, int k) {
-  std::vector<int> rows;
-  for (Eigen::Index r = 0; r < image.size(); ++r)
-    if (image(r) >= 0) rows.push_back(static_cast<int>(r));
-  Eigen::MatrixXd A(rows.size(), k), B(rows.size(), k);
-  Eigen::VectorXd weight(rows.size());
-  for (size_t i = 0; i < rows.size(); ++i) {
-    A.row(i) = src.functions.row(rows[i]).head(k);
-    B.row(i) = dst.functions.row(image(rows[i])).head(k);
-    weight(i) = src.mass(rows[i]);
-  }
-  const Eigen::MatrixXd AtW = A.transpose() * weight.asDiagonal();
-  const Eigen::MatrixXd C = (AtW * A).ldlt().solve(AtW * B);
-  return (weight.asDiagonal() * (A * C - B).rowwise().squaredNorm()).sum() / weight.sum() / k;
+  return spectral_residuals(src, dst, {&image}, k).front();
 }
 
 namespace detail {
@@ -179,18 +201,22 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
   // the local search walks on both bases' edge graphs; a basis made without one searches globally
   auto has_graph = [](const LaplaceBasis& b) { return b.neighbour_start.size() == b.vertices.size() + 1; };
   const bool local_search = options.global_search_size > 0 && has_graph(src) && has_graph(dst);
+  // The fit rows and their source functions do not change between iterations, only their
+  // images do: the weighted source side of the normal equations is gathered once, in the final
+  // size, and each iteration takes its leading k columns.
+  Eigen::MatrixXd A_all(nf, final_size);
+  for (int i = 0; i < nf; ++i) A_all.row(i) = src.functions.row(fit_rows[i]).head(final_size);
+  Eigen::VectorXd weight(nf);
+  for (int i = 0; i < nf; ++i) weight(i) = src.mass(fit_rows[i]);
+  const Eigen::MatrixXd AtW_all = A_all.transpose() * weight.asDiagonal();
+  const Eigen::MatrixXd gram_all = AtW_all * A_all;  // its leading k by k block is the k-function Gram matrix
   for (int k = std::min(options.initial_size, final_size);; k = std::min(k + step, final_size)) {
     // C minimizes sum over the fit rows of mass * |Φs[v] C - Φt[T(v)]|^2 (on all rows with
     // M-orthonormal Φs that is C = Φs^T Ms Φt[T]; on a subset, the normal equations)
-    Eigen::MatrixXd A(nf, k), B(nf, k);
-    Eigen::VectorXd weight(nf);
-    for (int i = 0; i < nf; ++i) {
-      A.row(i) = src.functions.row(fit_rows[i]).head(k);
-      B.row(i) = dst.functions.row(image(fit_rows[i])).head(k);
-      weight(i) = src.mass(fit_rows[i]);
-    }
-    const Eigen::MatrixXd AtW = A.transpose() * weight.asDiagonal();
-    const Eigen::MatrixXd C = (AtW * A).ldlt().solve(AtW * B);
+    Eigen::MatrixXd B(nf, k);
+    for (int i = 0; i < nf; ++i) B.row(i) = dst.functions.row(image(fit_rows[i])).head(k);
+    const auto AtW = AtW_all.topRows(k);
+    const Eigen::MatrixXd C = gram_all.topLeftCorner(k, k).ldlt().solve(AtW * B);
     // v's image: the target vertex w with Φt[w] C^T nearest to Φs[v]. (Not Φs[v] C against Φt:
     // the two agree when C is orthogonal, but a C fitted to a map that folds has small singular
     // values, and Φs C then shrinks every query towards the origin.)
@@ -226,13 +252,14 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
       image = index.query(src.functions.leftCols(k), 1, threads).indices.col(0);
       break;
     }
-    const KnnResult nearest = index.query(A, 1, threads);
+    const KnnResult nearest = index.query(A_all.leftCols(k), 1, threads);
     for (int i = 0; i < nf; ++i) image(fit_rows[i]) = nearest.indices(i, 0);
   }
   // The refinement must not undo the seed: judged by the energy it minimizes, the refined map
   // must fit its own functional map at least as well as the seed does.
-  out.seed_residual = spectral_residual(src, dst, seed_image, final_size);
-  out.residual = spectral_residual(src, dst, image, final_size);
+  const std::vector<double> residuals = spectral_residuals(src, dst, {&seed_image, &image}, final_size);
+  out.seed_residual = residuals[0];
+  out.residual = residuals[1];
   out.map = seed;
   out.rejected = !(out.residual <= out.seed_residual);
   if (!out.rejected)
