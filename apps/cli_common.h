@@ -67,6 +67,10 @@ inline void add_method_options(CLI::App& app, sc::PipelineOptions& o) {
                  "rounds cleaning the most consistent solution towards the other orientation: its twin, right where "
                  "it was flipped, is a hypothesis too (0 = off)")
       ->check(CLI::Range(0, 20))->capture_default_str();
+  app.add_option("--improve-compositions", o.symmetry.improve_best,
+                 "symmetry compositions that go through the reassignment rounds: the most consistent after their "
+                 "first solve (0 = all)")
+      ->check(CLI::Range(0, 48))->capture_default_str();
   app.add_option("--self-alignments", o.symmetry.self_alignments,
                  "self-alignment hypotheses solved to find the source's self-maps")
       ->check(CLI::Range(1, 47))->capture_default_str();

@@ -86,6 +86,7 @@ const NumberOption<int> int_options[] = {
     {"symmetry_maps", [](O& o) -> int& { return o.symmetry.max_self_maps; }, 0, 20},
     {"opposite_rounds", [](O& o) -> int& { return o.symmetry.opposite_rounds; }, 0, 20},
     {"self_alignments", [](O& o) -> int& { return o.symmetry.self_alignments; }, 1, 47},
+    {"improve_compositions", [](O& o) -> int& { return o.symmetry.improve_best; }, 0, 48},
     {"refine", [](O& o) -> int& { return o.refinement.iterations; }, 0, 20},
     {"refine_neighbours", [](O& o) -> int& { return o.refinement.neighbours; }, 3, 1000},
     {"zoomout", [](O& o) -> int& { return o.zoomout.final_size; }, 0, 1000},

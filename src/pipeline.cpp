@@ -42,6 +42,7 @@ std::string describe_options(const PipelineOptions& o) {
          " min_displacement=" + num(o.symmetry.min_mean_displacement) +
          " min_seeds=" + std::to_string(o.symmetry.min_seeds) +
          " opposite_rounds=" + std::to_string(o.symmetry.opposite_rounds) +
+         " improved_compositions=" + std::to_string(o.symmetry.improve_best) +
          " prefer_orientation=" + flag(o.selection.prefer_orientation_preserving) +
          " select_factor=" + num(o.selection.consistency_factor) +
          " verify=" + std::to_string(o.verification.max_candidates) + ":" + num(o.verification.consistency_band) +

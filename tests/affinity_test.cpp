@@ -46,6 +46,34 @@ TEST_CASE("affinity matrix: symmetric, non-negative, conflicts zero, entries by 
     }
 }
 
+TEST_CASE("affinity matrix: every entry is affinity_entry exactly, for symmetric distances (each pair evaluated "
+          "once) and asymmetric ones (every entry evaluated)",
+          "[affinity]") {
+  Fixture f;
+  Eigen::MatrixXd Dt_asymmetric = f.Dt;
+  Dt_asymmetric(2, 7) += 0.03;  // an asymmetric target: M is then not symmetric either
+  for (const bool symmetric : {true, false})
+    for (const double neighbourhood : {0.0, 2.0})
+      for (const double diagonal : {0.0, 0.3}) {
+        AffinityOptions o;
+        o.neighbourhood_factor = neighbourhood;
+        o.diagonal = diagonal;
+        const AffinityParameters a = resolve_affinity(o, 0.2);
+        const Eigen::MatrixXd& Dt = symmetric ? f.Dt : Dt_asymmetric;
+        const Eigen::SparseMatrix<double> M = affinity_matrix(f.P, f.Ds, Dt, a);
+        const Eigen::MatrixXd dense(M);
+        CAPTURE(symmetric, neighbourhood, diagonal);
+        Eigen::Index expected_nonzeros = 0;
+        for (Eigen::Index p = 0; p < f.P.size(); ++p)
+          for (Eigen::Index q = 0; q < f.P.size(); ++q) {
+            const double expected = p == q ? diagonal : affinity_entry(f.P, p, q, f.Ds, Dt, a);
+            CHECK(dense(p, q) == expected);
+            expected_nonzeros += expected > 0;
+          }
+        CHECK(M.nonZeros() == expected_nonzeros);  // no stored zeros
+      }
+}
+
 TEST_CASE("a locality bound makes M sparser and keeps only near source pairs", "[affinity]") {
   Fixture f;
   AffinityOptions o;

@@ -48,6 +48,7 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"symmetry.min_mean_displacement", [](PipelineOptions& o) { o.symmetry.min_mean_displacement = 3.0; }},
       {"symmetry.min_seeds", [](PipelineOptions& o) { o.symmetry.min_seeds = 8; }},
       {"symmetry.opposite_rounds", [](PipelineOptions& o) { o.symmetry.opposite_rounds = 1; }},
+      {"symmetry.improve_best", [](PipelineOptions& o) { o.symmetry.improve_best = 0; }},
       {"selection.prefer_orientation_preserving",
        [](PipelineOptions& o) { o.selection.prefer_orientation_preserving = false; }},
       {"selection.consistency_factor", [](PipelineOptions& o) { o.selection.consistency_factor = 1.5; }},
@@ -136,6 +137,7 @@ std::set<std::string> differing_fields(const PipelineOptions& a, const PipelineO
   SC_COMPARE(symmetry.min_mean_displacement);
   SC_COMPARE(symmetry.min_seeds);
   SC_COMPARE(symmetry.opposite_rounds);
+  SC_COMPARE(symmetry.improve_best);
   SC_COMPARE(selection.prefer_orientation_preserving);
   SC_COMPARE(selection.consistency_factor);
   SC_COMPARE(refinement.iterations);

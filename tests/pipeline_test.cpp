@@ -137,6 +137,40 @@ TEST_CASE("prepare_shape + match_prepared gives match()'s result, and a prepared
   CHECK((match_prepared(std::move(A2), std::move(B2), o).map.array() == whole.map.array()).all());
 }
 
+TEST_CASE("symmetry.improve_best: only the most consistent compositions go through the reassignment rounds",
+          "[pipeline][symmetry]") {
+  const Mesh a = procedural::articulated_blob(3, 0.3, -0.2);
+  const Mesh b = procedural::articulated_blob(3, -0.5, 0.4);
+  PipelineOptions o = small_options();
+  o.num_samples = 80;
+  const PreparedShape A = prepare_shape(a, o, "a"), B = prepare_shape(b, o, "b");
+  // composed hypotheses that kept at least one round
+  auto improved_compositions = [](const MatchResult& r, int& composed) {
+    int improved = 0;
+    composed = 0;
+    for (const HypothesisReport& h : r.hypotheses)
+      if (h.symmetry_composed) {
+        ++composed;
+        improved += h.reassignments + h.orientation_rounds > 0;
+      }
+    return improved;
+  };
+  o.symmetry.improve_best = 0;  // all
+  const MatchResult all = match_prepared(A, B, o);
+  int composed = 0;
+  const int improved_all = improved_compositions(all, composed);
+  INFO(composed << " compositions, " << improved_all << " improved with all going through the rounds");
+  REQUIRE(improved_all >= 2);  // the fixture must exercise the limit
+  o.symmetry.improve_best = 1;
+  const MatchResult one = match_prepared(A, B, o);
+  int composed_one = 0;
+  CHECK(improved_compositions(one, composed_one) == 1);
+  CHECK(composed_one == composed);  // every composition is still solved and reported
+  // a limit of at least the number of compositions is "all"
+  o.symmetry.improve_best = composed;
+  CHECK((match_prepared(A, B, o).map.array() == all.map.array()).all());
+}
+
 TEST_CASE("keep_hypothesis_maps: every solution's screened map, the verification's scores, the same map",
           "[pipeline]") {
   const Mesh a = procedural::articulated_blob(4, 0.2, -0.1);  // the two poses of the test above

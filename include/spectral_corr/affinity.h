@@ -93,15 +93,19 @@ inline double affinity_entry(const CandidateSet& P, Eigen::Index p, Eigen::Index
 /// \param P   candidate pairs (#P)
 /// \param Ds  #Ns by #Ns source base-to-base geodesic distances
 /// \param Dt  #Nt by #Nt target base-to-base geodesic distances
-/// \return #P by #P symmetric, non-negative
+/// \return #P by #P non-negative, symmetric when Ds and Dt are (the pipeline's are symmetrised)
 template <class DerivedS, class DerivedT>
 Eigen::SparseMatrix<double> affinity_matrix(const CandidateSet& P, const Eigen::MatrixBase<DerivedS>& Ds,
                                             const Eigen::MatrixBase<DerivedT>& Dt, const AffinityParameters& a) {
   const int n = P.size();
-  Eigen::SparseMatrix<double> out(n, n);
   std::vector<double> values;
   std::vector<int> rows;
   std::vector<int> outer(static_cast<size_t>(n) + 1, 0);
+  // Exactly symmetric distances give an exactly symmetric M (entry (p, q) and entry (q, p) are
+  // pair_affinity of the same two numbers): then only the entries below the diagonal are
+  // evaluated, half the work, and the matrix is that triangle plus its transpose, bit for bit the
+  // full evaluation. Otherwise every entry is evaluated.
+  const bool symmetric = Ds.derived() == Ds.derived().transpose() && Dt.derived() == Dt.derived().transpose();
   // Only candidates whose sources lie within the locality bound of q's source can be non-zero
   // in column q (pair_affinity is exactly 0 beyond it): for each source, the rows of its
   // columns, ascending (the same entries, in the same order, as a scan over every row).
@@ -119,7 +123,10 @@ Eigen::SparseMatrix<double> affinity_matrix(const CandidateSet& P, const Eigen::
       if (!std::is_sorted(candidates.begin(), candidates.end())) std::sort(candidates.begin(), candidates.end());
       rows_ready[sq] = 1;
     }
-    for (const int p : candidates) {
+    auto p_begin = candidates.begin();
+    if (symmetric) p_begin = std::upper_bound(candidates.begin(), candidates.end(), q);  // rows p > q
+    for (auto it = p_begin; it != candidates.end(); ++it) {
+      const int p = *it;
       const double w = (p == q) ? a.diagonal : affinity_entry(P, p, q, Ds.derived(), Dt.derived(), a);
       if (w > 0) {
         rows.push_back(p);
@@ -128,9 +135,39 @@ Eigen::SparseMatrix<double> affinity_matrix(const CandidateSet& P, const Eigen::
     }
     outer[static_cast<size_t>(q) + 1] = static_cast<int>(rows.size());
   }
-  const Eigen::Map<const Eigen::SparseMatrix<double>> view(n, n, static_cast<Eigen::Index>(values.size()),
-                                                           outer.data(), rows.data(), values.data());
-  out = view;
+  Eigen::SparseMatrix<double> out(n, n);
+  if (!symmetric) {
+    out = Eigen::Map<const Eigen::SparseMatrix<double>>(n, n, static_cast<Eigen::Index>(values.size()), outer.data(),
+                                                        rows.data(), values.data());
+    return out;
+  }
+  // The full matrix from the strict lower triangle L, column by column: column q holds the
+  // upper entries (row p < q: L's entry (q, p), scattered from column p of L in ascending p, so
+  // ascending rows), then the diagonal, then L's own column q. Each entry is one evaluated value.
+  const bool with_diagonal = a.diagonal > 0;
+  std::vector<int> upper_count(static_cast<size_t>(n), 0);
+  for (const int r : rows) ++upper_count[static_cast<size_t>(r)];
+  out.resizeNonZeros(static_cast<Eigen::Index>(2 * rows.size() + (with_diagonal ? n : 0)));
+  int* out_outer = out.outerIndexPtr();
+  int* out_rows = out.innerIndexPtr();
+  double* out_values = out.valuePtr();
+  out_outer[0] = 0;
+  for (int q = 0; q < n; ++q)
+    out_outer[q + 1] = out_outer[q] + upper_count[static_cast<size_t>(q)] + (with_diagonal ? 1 : 0) +
+                       (outer[static_cast<size_t>(q) + 1] - outer[static_cast<size_t>(q)]);
+  std::vector<int> next(out_outer, out_outer + n);  // the next free upper slot of each column
+  for (int p = 0; p < n; ++p)
+    for (int e = outer[static_cast<size_t>(p)]; e < outer[static_cast<size_t>(p) + 1]; ++e) {
+      const int q = rows[static_cast<size_t>(e)];  // entry (q, p) of L is entry (p, q) above the diagonal
+      out_rows[next[static_cast<size_t>(q)]] = p;
+      out_values[next[static_cast<size_t>(q)]++] = values[static_cast<size_t>(e)];
+    }
+  for (int q = 0; q < n; ++q) {
+    int at = next[static_cast<size_t>(q)];
+    if (with_diagonal) out_rows[at] = q, out_values[at++] = a.diagonal;
+    for (int e = outer[static_cast<size_t>(q)]; e < outer[static_cast<size_t>(q) + 1]; ++e)
+      out_rows[at] = rows[static_cast<size_t>(e)], out_values[at++] = values[static_cast<size_t>(e)];
+  }
   return out;
 }
 

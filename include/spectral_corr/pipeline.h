@@ -509,7 +509,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
         sets.push_back(std::move(c.candidates));
       }
     }
-    solve_batch(sets, reports, 0);  // each composition is a candidate in its own right
+    solve_batch(sets, reports, o.symmetry.improve_best);
   }
 
   // 5. Choose among all solutions (selection.h).

@@ -40,6 +40,11 @@ struct SymmetryOptions {
   /// in this many orientation-filtered rounds (clean_towards_orientation, reassignment.h); the
   /// result is a hypothesis of its own and is composed with the self-maps too (0 = off).
   int opposite_rounds = 3;
+  /// Composed candidate sets that go through the reassignment rounds: the most consistent after
+  /// their first solve (0 = all). Of the six compositions (two solutions, three self-maps) only
+  /// those with the most consistent self-map were ever judged best on TOSCA and FAUST 5k (208 of
+  /// 209 pairs; bench/results/speed_2026-12-21.md), and their first solves rank above the others.
+  int improve_best = 3;
 };
 
 /// A self-map of the source's base vertices with its consistency score.
