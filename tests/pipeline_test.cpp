@@ -20,6 +20,12 @@ PipelineOptions small_options() {
   o.threads = 2;
   return o;
 }
+// Two poses of the same small articulated shape (identity ground truth): the pair of the
+// determinism, prepared-shape and composition tests.
+struct TwoPoses {
+  Mesh a = procedural::articulated_blob(3, 0.3, -0.2);
+  Mesh b = procedural::articulated_blob(3, -0.5, 0.4);
+};
 double mean_identity_error(const Mesh& dst, const VertexMap& map) {
   const GeodesicSolver solver(dst);
   return evaluate_map(map, identity_ground_truth(map.size()), solver, surface_area(dst), 2).mean;
@@ -100,8 +106,8 @@ TEST_CASE("two poses of an articulated shape are matched accurately", "[pipeline
 }
 
 TEST_CASE("the pipeline is deterministic and does not depend on the thread count", "[pipeline]") {
-  const Mesh a = procedural::articulated_blob(3, 0.3, -0.2);
-  const Mesh b = procedural::articulated_blob(3, -0.5, 0.4);
+  const TwoPoses poses;
+  const Mesh &a = poses.a, &b = poses.b;
   PipelineOptions o = small_options();
   o.num_samples = 50;
   const MatchResult r1 = match(a, b, o);
@@ -113,8 +119,8 @@ TEST_CASE("the pipeline is deterministic and does not depend on the thread count
 
 TEST_CASE("prepare_shape + match_prepared gives match()'s result, and a prepared shape serves many pairs",
           "[pipeline][prepared]") {
-  const Mesh a = procedural::articulated_blob(3, 0.3, -0.2);
-  const Mesh b = procedural::articulated_blob(3, -0.5, 0.4);
+  const TwoPoses poses;
+  const Mesh &a = poses.a, &b = poses.b;
   PipelineOptions o = small_options();
   o.num_samples = 60;
   const MatchResult whole = match(a, b, o);
@@ -139,8 +145,8 @@ TEST_CASE("prepare_shape + match_prepared gives match()'s result, and a prepared
 
 TEST_CASE("symmetry.improve_best: only the most consistent compositions go through the reassignment rounds",
           "[pipeline][symmetry]") {
-  const Mesh a = procedural::articulated_blob(3, 0.3, -0.2);
-  const Mesh b = procedural::articulated_blob(3, -0.5, 0.4);
+  const TwoPoses poses;
+  const Mesh &a = poses.a, &b = poses.b;
   PipelineOptions o = small_options();
   o.num_samples = 80;
   const PreparedShape A = prepare_shape(a, o, "a"), B = prepare_shape(b, o, "b");
