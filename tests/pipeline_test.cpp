@@ -14,9 +14,9 @@
 using namespace spectral_corr;
 
 namespace {
-PipelineOptions small_options() {
+PipelineOptions small_options(int samples = 150) {
   PipelineOptions o;
-  o.num_samples = 150;
+  o.num_samples = samples;
   o.threads = 2;
   return o;
 }
@@ -40,8 +40,7 @@ TEST_CASE("a mesh matched to a rigidly moved, vertex-permuted copy recovers the 
   std::shuffle(perm.data(), perm.data() + perm.size(), rng);
   const Eigen::Matrix3d R = Eigen::AngleAxisd(2.0, Eigen::Vector3d(1, -1, 0.5).normalized()).toRotationMatrix();
   const Mesh b = procedural::permuted(procedural::rigidly_moved(a, R, Eigen::Vector3d(3, 1, -2)), perm);
-  PipelineOptions o = small_options();
-  o.num_samples = 300;
+  PipelineOptions o = small_options(300);
   const MatchResult r = match(a, b, o);
   REQUIRE(r.map.size() == a.num_vertices());
   // b's vertex i is a's vertex perm(i): the right image of a's vertex v is inverse(v)
@@ -108,8 +107,7 @@ TEST_CASE("two poses of an articulated shape are matched accurately", "[pipeline
 TEST_CASE("the pipeline is deterministic and does not depend on the thread count", "[pipeline]") {
   const TwoPoses poses;
   const Mesh &a = poses.a, &b = poses.b;
-  PipelineOptions o = small_options();
-  o.num_samples = 50;
+  PipelineOptions o = small_options(50);
   const MatchResult r1 = match(a, b, o);
   o.threads = 1;
   const MatchResult r2 = match(a, b, o);
@@ -121,8 +119,7 @@ TEST_CASE("prepare_shape + match_prepared gives match()'s result, and a prepared
           "[pipeline][prepared]") {
   const TwoPoses poses;
   const Mesh &a = poses.a, &b = poses.b;
-  PipelineOptions o = small_options();
-  o.num_samples = 60;
+  PipelineOptions o = small_options(60);
   const MatchResult whole = match(a, b, o);
   const PreparedShape A = prepare_shape(a, o, "a"), B = prepare_shape(b, o, "b");
   const Eigen::MatrixXd rows_before = A.sampling.distances;
@@ -147,8 +144,7 @@ TEST_CASE("symmetry.improve_best: only the most consistent compositions go throu
           "[pipeline][symmetry]") {
   const TwoPoses poses;
   const Mesh &a = poses.a, &b = poses.b;
-  PipelineOptions o = small_options();
-  o.num_samples = 80;
+  PipelineOptions o = small_options(80);
   const PreparedShape A = prepare_shape(a, o, "a"), B = prepare_shape(b, o, "b");
   // composed hypotheses that kept at least one round
   auto improved_compositions = [](const MatchResult& r, int& composed) {
@@ -212,8 +208,7 @@ TEST_CASE("keep_hypothesis_maps: every solution's screened map, the verification
 
 TEST_CASE("prepare_shape: the per-shape results, and clear errors", "[pipeline][prepared]") {
   const Mesh a = procedural::articulated_blob(3, 0.3, -0.2);
-  PipelineOptions o = small_options();
-  o.num_samples = 40;
+  PipelineOptions o = small_options(40);
   const PreparedShape A = prepare_shape(a, o);
   CHECK(A.sampling.base_vertices.size() == 40);
   CHECK(A.sampling.distances.rows() == 40);
