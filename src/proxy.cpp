@@ -2,8 +2,8 @@
 #include <spectral_corr/proxy.h>
 
 #include "decimation_mesh.h"
+#include "quadric_first_decimater.h"
 
-#include <OpenMesh/Tools/Decimater/DecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModAspectRatioT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
@@ -31,8 +31,9 @@ ProxyMesh decimate_to_proxy(const Mesh& mesh, int vertices) {
   // The priority-queue decimater: OpenMesh's multiple-choice one is 3x faster but draws from the
   // process-wide rand() (two shapes decimated side by side would not be reproducible), and its
   // random choices cost accuracy: 0.0202 against 0.0165 mean error on 15 full-resolution TOSCA
-  // pairs, michael0 -> michael1 0.042 against 0.009.
-  OpenMesh::Decimater::DecimaterT<OMesh> decimater(om);
+  // pairs, michael0 -> michael1 0.042 against 0.009. Ours makes the priority-queue decimater's
+  // collapses, only faster (quadric_first_decimater.h).
+  detail::QuadricFirstDecimater<OMesh> decimater(om);
   OpenMesh::Decimater::ModQuadricT<OMesh>::Handle quadric;
   OpenMesh::Decimater::ModNormalFlippingT<OMesh>::Handle normal_flipping;
   decimater.add(quadric);
@@ -47,7 +48,7 @@ ProxyMesh decimate_to_proxy(const Mesh& mesh, int vertices) {
   decimater.add(aspect_ratio);
   decimater.module(aspect_ratio).set_aspect_ratio(1e5f);
   if (!decimater.initialize()) throw InvalidInputError("decimate_to_proxy: OpenMesh's decimater did not initialize");
-  decimater.decimate_to(static_cast<size_t>(vertices));
+  decimater.decimate_to(static_cast<size_t>(vertices), decimater.module(quadric));
 
   // the surviving vertices, in their original order, at their original positions
   ProxyMesh out;

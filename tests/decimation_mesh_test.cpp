@@ -1,15 +1,20 @@
 // src/decimation_mesh.h: its two connectivity queries answer as OpenMesh's own do, so the
-// decimater makes the same collapses with either.
+// decimater makes the same collapses with either. src/quadric_first_decimater.h: it makes
+// OpenMesh's decimater's collapses.
 #include "decimation_mesh.h"
+#include "quadric_first_decimater.h"
 
 #include <spectral_corr/procedural_meshes.h>
 
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>
+#include <OpenMesh/Tools/Decimater/ModAspectRatioT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 
 #include <catch2/catch.hpp>
 
+#include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 using namespace spectral_corr;
@@ -115,4 +120,73 @@ TEST_CASE("DecimationMesh: the decimater keeps the same vertices as on OpenMesh'
     CHECK(kept_ours.size() <= target + target / 20);
     CHECK(kept_ours == kept_library);
   }
+}
+
+namespace {
+// The surviving vertices and the faces (their vertices, in face order) after decimating \p mesh
+// to \p target vertices with decimate_to_proxy's modules, by OpenMesh's DecimaterT or by the
+// QuadricFirstDecimater.
+template <class Decimater>
+std::vector<int> decimated(const Mesh& mesh, size_t target, float aspect_ratio) {
+  DecimationMesh om = to_openmesh<DecimationMesh>(mesh);
+  Decimater decimater(om);
+  OpenMesh::Decimater::ModQuadricT<DecimationMesh>::Handle quadric;
+  OpenMesh::Decimater::ModNormalFlippingT<DecimationMesh>::Handle normal_flipping;
+  OpenMesh::Decimater::ModAspectRatioT<DecimationMesh>::Handle aspect;
+  decimater.add(quadric);
+  decimater.module(quadric).unset_max_err();
+  decimater.add(normal_flipping);
+  decimater.add(aspect);
+  decimater.module(aspect).set_aspect_ratio(aspect_ratio);
+  REQUIRE(decimater.initialize());
+  if constexpr (std::is_same_v<Decimater, OpenMesh::Decimater::DecimaterT<DecimationMesh>>)
+    decimater.decimate_to(target);
+  else
+    decimater.decimate_to(target, decimater.module(quadric));
+  std::vector<int> out;
+  for (const auto v : om.vertices()) out.push_back(v.idx());
+  out.push_back(-1);
+  for (const auto f : om.faces())
+    for (const auto v : f.vertices()) out.push_back(v.idx());
+  return out;
+}
+}  // namespace
+
+TEST_CASE("QuadricFirstDecimater: the same collapses as OpenMesh's DecimaterT", "[proxy]") {
+  using Library = OpenMesh::Decimater::DecimaterT<DecimationMesh>;
+  using Ours = detail::QuadricFirstDecimater<DecimationMesh>;
+  struct Case {
+    const char* name;
+    Mesh mesh;
+  };
+  // the subdivided creature has collinear vertices along its old edges (the aspect-ratio
+  // module's case); the grid has a boundary; the strong aspect bound refuses many collapses
+  const std::vector<Case> cases = {{"creature", procedural::creature(4, 0.3, -0.2, 0.2)},
+                                   {"subdivided creature", procedural::midpoint_subdivided(procedural::creature(3, 0.5, 0.1, -0.3))},
+                                   {"grid", procedural::grid(40, 25)},
+                                   {"articulated tube", procedural::articulated_tube(30, 16, 0.8, -0.6)}};
+  for (const auto& c : cases)
+    for (const float aspect_ratio : {1e5f, 3.0f})
+      for (const size_t target : {static_cast<size_t>(c.mesh.V.rows() / 2), static_cast<size_t>(c.mesh.V.rows() / 8),
+                                  size_t(4)}) {
+        INFO(c.name << ", " << c.mesh.V.rows() << " vertices to " << target << ", aspect ratio " << aspect_ratio);
+        const std::vector<int> library = decimated<Library>(c.mesh, target, aspect_ratio);
+        const std::vector<int> ours = decimated<Ours>(c.mesh, target, aspect_ratio);
+        CHECK(library.size() < static_cast<size_t>(c.mesh.V.rows() + 3 * c.mesh.F.rows()));  // it decimated
+        CHECK(ours == library);
+      }
+}
+
+TEST_CASE("QuadricFirstDecimater: refuses a quadric that may refuse collapses, and an uninitialized run", "[proxy]") {
+  DecimationMesh om = to_openmesh<DecimationMesh>(procedural::icosphere(2));
+  detail::QuadricFirstDecimater<DecimationMesh> decimater(om);
+  OpenMesh::Decimater::ModQuadricT<DecimationMesh>::Handle quadric;
+  decimater.add(quadric);
+  CHECK_THROWS_AS(decimater.decimate_to(10, decimater.module(quadric)), std::logic_error);  // not initialized
+  decimater.module(quadric).set_max_err(1e-3);  // binary: refuses collapses above it
+  REQUIRE(decimater.initialize());
+  CHECK_THROWS_AS(decimater.decimate_to(10, decimater.module(quadric)), std::logic_error);
+  decimater.module(quadric).unset_max_err();
+  REQUIRE(decimater.initialize());
+  CHECK(decimater.decimate_to(10, decimater.module(quadric)) == om.n_vertices() - 10);
 }
