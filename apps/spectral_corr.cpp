@@ -179,11 +179,12 @@ int run(const CliArgs& a, sc::PipelineOptions o) {
         sc::resolve_threads(o.threads) >= 2,
         [&] {
           src = sc::read_mesh(a.src, &src_report);
-          sc::validate_mesh(src, a.src);  // read_mesh keeps faces of zero area; the pipeline does not
+          // read_mesh validated it but kept faces of zero area; the pipeline does not
+          sc::require_nondegenerate_faces(src, a.src);
         },
         [&] {
           dst = sc::read_mesh(a.dst, &dst_report);
-          sc::validate_mesh(dst, a.dst);
+          sc::require_nondegenerate_faces(dst, a.dst);
         });
     for (const auto& w : src_report.warnings) log("warning: " + a.src + ": " + w);
     for (const auto& w : dst_report.warnings) log("warning: " + a.dst + ": " + w);

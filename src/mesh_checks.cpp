@@ -191,6 +191,16 @@ Eigen::Index count_degenerate_faces(const Mesh& mesh) {
   return n;
 }
 
+void require_nondegenerate_faces(const Mesh& mesh, const std::string& where) {
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    if (is_degenerate_face(mesh, f)) {
+      std::ostringstream msg;
+      msg << prefix(where) << "face " << f << " (" << mesh.F(f, 0) << ", " << mesh.F(f, 1) << ", " << mesh.F(f, 2)
+          << ") has zero area";
+      throw InvalidInputError(msg.str());
+    }
+}
+
 void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degenerate) {
   if (mesh.F.rows() == 0) throw InvalidInputError(prefix(where) + "mesh has no faces");
   check_shape_and_indices(mesh, where);
@@ -210,17 +220,8 @@ void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degene
     }
   }
   const EdgeFaceTable edges(mesh, where);  // throws on a non-manifold edge
-  Eigen::Index degenerate = 0;
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
-    if (!is_degenerate_face(mesh, f)) continue;
-    ++degenerate;
-    if (!allow_degenerate) {
-      std::ostringstream msg;
-      msg << prefix(where) << "face " << f << " (" << mesh.F(f, 0) << ", " << mesh.F(f, 1) << ", "
-          << mesh.F(f, 2) << ") has zero area";
-      throw InvalidInputError(msg.str());
-    }
-  }
+  if (!allow_degenerate) require_nondegenerate_faces(mesh, where);
+  const Eigen::Index degenerate = allow_degenerate ? count_degenerate_faces(mesh) : 0;
   if (degenerate == mesh.F.rows()) {
     std::ostringstream msg;
     msg << prefix(where) << "all " << degenerate << " faces have zero area";

@@ -75,9 +75,11 @@ std::string describe_options(const PipelineOptions& o) {
          std::to_string(o.proxy.vertices);
 }
 
-PreparedShape prepare_shape(const Mesh& mesh, const PipelineOptions& options, const std::string& where) {
-  const auto t0 = std::chrono::steady_clock::now();
-  validate_mesh(mesh, where);
+namespace {
+
+/// prepare_shape() of a mesh that passed validate_mesh(mesh, where).
+PreparedShape prepare_validated_shape(const Mesh& mesh, const PipelineOptions& options, const std::string& where,
+                                      std::chrono::steady_clock::time_point t0) {
   ProxyMesh proxy;
   const bool decimate = options.proxy.max_vertices > 0 && mesh.V.rows() > options.proxy.max_vertices;
   const auto t_proxy = std::chrono::steady_clock::now();
@@ -99,6 +101,14 @@ PreparedShape prepare_shape(const Mesh& mesh, const PipelineOptions& options, co
   return out;
 }
 
+}  // namespace
+
+PreparedShape prepare_shape(const Mesh& mesh, const PipelineOptions& options, const std::string& where) {
+  const auto t0 = std::chrono::steady_clock::now();
+  validate_mesh(mesh, where);
+  return prepare_validated_shape(mesh, options, where, t0);
+}
+
 MatchResult match_prepared(const PreparedShape& src, const PreparedShape& dst, const PipelineOptions& options) {
   return match_prepared_with(src, dst, options);
 }
@@ -109,8 +119,8 @@ MatchResult match_prepared(PreparedShape&& src, PreparedShape&& dst, const Pipel
 
 MatchResult match(const Mesh& src, const Mesh& dst, const PipelineOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
-  // Both checked before any work (prepare_shape checks again, but an invalid target must not
-  // wait for the source's preparation); side by side, the source's error first.
+  // Both checked before any work (an invalid target must not wait for the source's
+  // preparation); side by side, the source's error first.
   parallel_invoke(
       resolve_threads(options.threads) >= 2, [&] { validate_mesh(src, "source mesh"); },
       [&] { validate_mesh(dst, "target mesh"); });
@@ -120,8 +130,8 @@ MatchResult match(const Mesh& src, const Mesh& dst, const PipelineOptions& optio
   // The two shapes are independent: prepare them side by side when threads allow.
   PreparedShape S, T;
   parallel_invoke(
-      resolve_threads(options.threads) >= 2, [&] { S = prepare_shape(src, options, "source mesh"); },
-      [&] { T = prepare_shape(dst, options, "target mesh"); });
+      resolve_threads(options.threads) >= 2, [&] { S = prepare_validated_shape(src, options, "source mesh", std::chrono::steady_clock::now()); },
+      [&] { T = prepare_validated_shape(dst, options, "target mesh", std::chrono::steady_clock::now()); });
   const double proxy = std::max(S.proxy_seconds, T.proxy_seconds);
   const double setup = std::max(S.setup_seconds, T.setup_seconds);
   const double sampling = std::max(S.sampling_seconds, T.sampling_seconds);

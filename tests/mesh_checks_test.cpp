@@ -104,6 +104,21 @@ TEST_CASE("validate_mesh rejects each violated precondition with a message namin
     REQUIRE_THROWS_WITH(validate_mesh(g, "g"), Catch::Contains("zero area"));
     REQUIRE_NOTHROW(validate_mesh(g, "g", /*allow_degenerate=*/true));
     REQUIRE(count_degenerate_faces(g) >= 1);
+    // the check alone (the CLI's, after read_mesh validated): validate_mesh's message, same face
+    std::string full, alone;
+    try {
+      validate_mesh(g, "g");
+    } catch (const InvalidInputError& e) {
+      full = e.what();
+    }
+    try {
+      require_nondegenerate_faces(g, "g");
+    } catch (const InvalidInputError& e) {
+      alone = e.what();
+    }
+    CHECK_THAT(alone, Catch::StartsWith("g: face ") && Catch::Contains("has zero area"));
+    CHECK(alone == full);
+    REQUIRE_NOTHROW(require_nondegenerate_faces(procedural::grid(3, 3), "grid"));
   }
   SECTION("all faces of zero area, even when degenerate faces are allowed") {
     m.V.col(2).setZero();

@@ -18,6 +18,14 @@ namespace spectral_corr {
 /// \throw InvalidInputError naming \p where, the offending face/vertex index and value
 void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degenerate = false);
 
+/// \brief The check validate_mesh() adds without \p allow_degenerate, alone: throws on the first
+/// face of (numerically) zero area (is_degenerate_face), with validate_mesh()'s message. For a
+/// mesh that already passed validate_mesh(mesh, where, true), e.g. one read_mesh() returned: it
+/// costs a tenth of a second validation again at 52k vertices.
+/// \pre indices are valid
+/// \throw InvalidInputError naming \p where and the face
+void require_nondegenerate_faces(const Mesh& mesh, const std::string& where);
+
 /// \brief Connected components of the face graph (vertices joined by an edge).
 /// \param[out] vertex_component  #V component id per vertex; unreferenced vertices get their own id
 /// \return number of components
