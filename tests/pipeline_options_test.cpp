@@ -67,7 +67,7 @@ std::vector<std::pair<std::string, std::function<void(PipelineOptions&)>>> resul
       {"zoomout.global_search_size", [](PipelineOptions& o) { o.zoomout.global_search_size = 0; }},
       {"polish.initial_size", [](PipelineOptions& o) { o.polish.initial_size = 60; }},
       {"polish.final_size", [](PipelineOptions& o) { o.polish.final_size = 0; }},
-      {"polish.step", [](PipelineOptions& o) { o.polish.step = 5; }},
+      {"polish.step", [](PipelineOptions& o) { o.polish.step = 10; }},
       {"polish.fit_vertices", [](PipelineOptions& o) { o.polish.fit_vertices = 2000; }},
       {"polish.approximation", [](PipelineOptions& o) { o.polish.approximation = 0.5; }},
       {"polish.global_search_size", [](PipelineOptions& o) { o.polish.global_search_size = 0; }},

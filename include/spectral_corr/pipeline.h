@@ -50,17 +50,20 @@
 namespace spectral_corr {
 
 /// The polishing ZoomOut's defaults (PipelineOptions::polish): 20 to 150 functions in steps of
-/// 10, every vertex fitted. Measured (2026-12-20, 8 TOSCA 5k pairs, one per class but two cats,
+/// 5, every vertex fitted. Measured (2026-12-20, 8 TOSCA 5k pairs, one per class but two cats,
 /// seeded by the polished maps of the earlier default, Euclidean error): a pass from 60 with 2000
 /// fit vertices 0.0182 -> 0.0179; from 20 with 2000 0.0173; from 20 with all vertices 0.0167
 /// (0.0164 in steps of 5, twice the iterations); on 9 FAUST pairs 0.0165 -> 0.0163. The coarse
 /// functional maps of a refined seed fix the layout better than the dense map's did, and the
-/// 2000-row fit of the intermediate iterations left part of that gain unused.
+/// 2000-row fit of the intermediate iterations left part of that gain unused. Steps of 5 instead
+/// of 10 (2026-12-21, every shared pair, geodesic error, flips not accepted): TOSCA 5k 0.0148 ->
+/// 0.0144 (34 pairs better, 13 worse), TOSCA full resolution 0.0121 -> 0.0117 (28 better, 20
+/// worse), FAUST 5k 0.0161 either way (81 better, 80 worse), for ~0.1 s more per pair.
 inline ZoomOutOptions polish_defaults() {
   ZoomOutOptions o;
   o.initial_size = 20;
   o.final_size = 150;
-  o.step = 10;
+  o.step = 5;
   o.fit_vertices = 0;
   return o;
 }
