@@ -147,6 +147,33 @@ TEST_CASE("zoomout: a rotated copy keeps the identity, and the functional map is
   CHECK((C.cwiseAbs() - Eigen::MatrixXd::Identity(30, 30)).topLeftCorner(8, 8).cwiseAbs().maxCoeff() < 1e-6);
 }
 
+TEST_CASE("zoomout: its products in row blocks are the whole products, on any thread count") {
+  // ZoomOut's two products per iteration: the target embedding (#nt by k times k by k) and the
+  // normal equations' right-hand side (k by #fit times #fit by k), at ZoomOut's sizes
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  auto random = [&](Eigen::Index r, Eigen::Index c) {
+    return Eigen::MatrixXd(Eigen::MatrixXd::NullaryExpr(r, c, [&] { return u(rng); }));
+  };
+  struct Case {
+    Eigen::Index rows, depth, cols, block;
+  };
+  // (ZoomOut's blocks: 1200 target rows; half the functions, rounded down to a multiple of 24)
+  for (const Case& c : {Case{5000, 150, 150, 1200}, Case{4999, 47, 47, 1200}, Case{2401, 20, 20, 1200},
+                        Case{1201, 20, 20, 1200}, Case{150, 5000, 150, 72}, Case{49, 2000, 49, 24},
+                        Case{25, 5300, 25, 24}, Case{100, 4800, 100, 48}}) {
+    INFO(c.rows << " by " << c.depth << " times " << c.depth << " by " << c.cols << ", blocks of " << c.block);
+    const Eigen::MatrixXd lhs = random(c.rows, c.depth), rhs = random(c.depth, c.cols);
+    const Eigen::MatrixXd whole = lhs * rhs;
+    Eigen::MatrixXd transposed;
+    const Eigen::MatrixXd one = detail::product_in_row_blocks(lhs, rhs, c.block, 1);
+    const Eigen::MatrixXd three = detail::product_in_row_blocks(lhs, rhs, c.block, 3, &transposed);
+    CHECK((one.array() == three.array()).all());    // the blocks, not the threads, decide
+    CHECK((one.array() == whole.array()).all());    // blocks of a multiple of 24 rows: bit for bit
+    CHECK((transposed.array() == three.transpose().array()).all());
+  }
+}
+
 TEST_CASE("zoomout: no usable seed is an error") {
   const Mesh m = procedural::lobed_blob(2);
   const LaplaceBasis b = basis_of(m, 20);

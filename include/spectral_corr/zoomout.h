@@ -104,6 +104,32 @@ inline double spectral_residual(const LaplaceBasis& src, const LaplaceBasis& dst
 }
 
 namespace detail {
+/// \brief lhs * rhs, evaluated in fixed blocks of \p block_rows rows of lhs (the last block also
+/// takes the remainder: block_rows to 2 block_rows - 1 rows), side by side on up to \p threads
+/// threads (Eigen's products run on one).
+///
+/// The blocks depend on the sizes only, so the result does not depend on the thread count. With
+/// blocks of a multiple of 24 rows (the row panel of Eigen's double GEMM kernel with AVX-512: 24;
+/// AVX: 12; SSE: 6) each block's product is those rows of the whole product bit for bit (checked
+/// for ZoomOut's sizes: 20-150 columns, 2000-5300 rows), so ZoomOut's maps are the ones of the
+/// unblocked products. (A block of one row would not be: Eigen multiplies it as a vector.)
+/// \param transposed  if given, also receives the product's transpose (copied block by block)
+template <class Lhs, class Rhs>
+Eigen::MatrixXd product_in_row_blocks(const Eigen::MatrixBase<Lhs>& lhs, const Eigen::MatrixBase<Rhs>& rhs,
+                                      Eigen::Index block_rows, int threads, Eigen::MatrixXd* transposed = nullptr) {
+  Eigen::MatrixXd out(lhs.rows(), rhs.cols());
+  if (transposed) transposed->resize(rhs.cols(), lhs.rows());
+  const Eigen::Index blocks = std::max<Eigen::Index>(1, lhs.rows() / block_rows);
+  parallel_for(blocks, threads, [&](Eigen::Index begin, Eigen::Index end) {
+    for (Eigen::Index b = begin; b < end; ++b) {
+      const Eigen::Index first = b * block_rows, rows = b + 1 == blocks ? lhs.rows() - first : block_rows;
+      out.middleRows(first, rows).noalias() = lhs.middleRows(first, rows) * rhs;
+      if (transposed) transposed->middleCols(first, rows) = out.middleRows(first, rows).transpose();
+    }
+  });
+  return out;
+}
+
 /// \brief The point map induced by a functional map, found locally: each source row starts from
 /// the best (nearest in the embedding) of its own and its neighbours' images in \p image, then
 /// walks on the target's edge graph to a neighbour nearer to its query while there is one.
@@ -210,20 +236,30 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
   for (int i = 0; i < nf; ++i) weight(i) = src.mass(fit_rows[i]);
   const Eigen::MatrixXd AtW_all = A_all.transpose() * weight.asDiagonal();
   const Eigen::MatrixXd gram_all = AtW_all * A_all;  // its leading k by k block is the k-function Gram matrix
+  Eigen::MatrixXd query_points_all;  // the local search's queries, one column per source row, gathered once
+  std::vector<int> image_rows(static_cast<size_t>(nf));
   for (int k = std::min(options.initial_size, final_size);; k = std::min(k + step, final_size)) {
     // C minimizes sum over the fit rows of mass * |Φs[v] C - Φt[T(v)]|^2 (on all rows with
     // M-orthonormal Φs that is C = Φs^T Ms Φt[T]; on a subset, the normal equations)
+    // gathered column by column: a row of the column-major basis is strided, a column is not
+    for (int i = 0; i < nf; ++i) image_rows[i] = image(fit_rows[i]);
     Eigen::MatrixXd B(nf, k);
-    for (int i = 0; i < nf; ++i) B.row(i) = dst.functions.row(image(fit_rows[i])).head(k);
-    const auto AtW = AtW_all.topRows(k);
-    const Eigen::MatrixXd C = gram_all.topLeftCorner(k, k).ldlt().solve(AtW * B);
+    for (int c = 0; c < k; ++c)
+      for (int i = 0; i < nf; ++i) B(i, c) = dst.functions(image_rows[i], c);
+    // both products of an iteration in blocks on both cores: two thirds of ZoomOut's time
+    const Eigen::Index half = std::max(24, k / 2 / 24 * 24);  // a multiple of 24: 2 blocks from 48 functions
+    const Eigen::MatrixXd C =
+        gram_all.topLeftCorner(k, k).ldlt().solve(detail::product_in_row_blocks(AtW_all.topRows(k), B, half, threads));
     // v's image: the target vertex w with Φt[w] C^T nearest to Φs[v]. (Not Φs[v] C against Φt:
     // the two agree when C is orthogonal, but a C fitted to a map that folds has small singular
     // values, and Φs C then shrinks every query towards the origin.)
     ++out.iterations;
     out.functional_map = C;
-    const Eigen::MatrixXd targets = dst.functions.leftCols(k) * C.transpose();
-    if (local_search && k > options.global_search_size) {
+    const bool local = local_search && k > options.global_search_size;
+    Eigen::MatrixXd target_points;  // the local search's layout: one column per target row
+    const Eigen::MatrixXd targets = detail::product_in_row_blocks(dst.functions.leftCols(k), C.transpose(), 1200,
+                                                                  threads, local ? &target_points : nullptr);
+    if (local) {
       if (!local_started) {
         // rows the global iterations left without an image (no seed, not fitted) start from
         // their global nearest neighbour, and every row moves from here on
@@ -240,8 +276,8 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
       // as in the global iterations, only the fit rows move until the last one (moving every row
       // in every iteration would be #V / fit_vertices times the work: 26x at 52k vertices)
       const bool last = k >= final_size;
-      const Eigen::MatrixXd target_points = targets.transpose(), query_points = src.functions.leftCols(k).transpose();
-      image = detail::local_nearest(target_points, query_points, src, dst, image,
+      if (query_points_all.size() == 0) query_points_all = src.functions.leftCols(final_size).transpose();
+      image = detail::local_nearest(target_points, query_points_all.topRows(k), src, dst, image,
                                     last ? std::vector<int>() : fit_rows, threads);
       if (last) break;
       continue;
