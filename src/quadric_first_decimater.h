@@ -22,8 +22,9 @@ namespace detail {
 /// normal flipping and aspect ratio), and only then the priority module, the quadric. The
 /// smallest priority wins, so a collapse whose quadric error is not below the best found so far
 /// cannot win, legal or not. This decimater asks the quadric first and skips the tests of such
-/// collapses: ~40% of the decimation of a 52k-vertex TOSCA mesh went into tests whose answer
-/// could not matter (1.0 s against 1.6 s, michael0 to 5000 vertices).
+/// collapses: a third of the decimation of a 52k-vertex TOSCA mesh went into tests whose answer
+/// could not matter (michael0 to 5000 vertices, 3 runs: 0.77-0.96 s against 1.37-1.54 s; the 56
+/// full-resolution TOSCA meshes all get the same proxy as with DecimaterT).
 ///
 /// Everything else is DecimaterT's decimate(): the same heap (its HeapInterface and
 /// OpenMesh's HeapT), the same visiting order, the same comparisons in float, the same re-check
