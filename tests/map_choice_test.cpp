@@ -408,3 +408,28 @@ TEST_CASE("choose_flip_free: a mirrored candidate never wins by its curvature") 
   CHECK_FALSE(r.chosen_by_curvature);
   CHECK(r.map == c.turned);
 }
+
+TEST_CASE_METHOD(BlobCandidates, "choose_map: candidates scored side by side give the same scores and choice") {
+  const CurvatureFields fields = curvature_fields(p.a, ba, p.b, bb);
+  const VertexMap unmatched = VertexMap::Constant(p.a.num_vertices(), -1);
+  MapChoiceRule rule;
+  rule.joint = true;
+  VertexMap thirds = id;  // every third vertex sent elsewhere
+  for (Eigen::Index v = 0; v < thirds.size(); v += 3) thirds(v) = static_cast<int>((v * 31) % thirds.size());
+  const std::vector<VertexMap> five = {scrambled, id, thirds, id, scrambled};
+  const MapChoice one = choose_map(energy, ba, bb, five, rule, p.b.V, 1.0, &fields, 1);
+  const MapChoice three = choose_map(energy, ba, bb, five, rule, p.b.V, 1.0, &fields, 3);
+  REQUIRE(three.scores.size() == five.size());
+  CHECK(one.chosen == 1);
+  CHECK(three.chosen == one.chosen);
+  for (size_t c = 0; c < five.size(); ++c) {
+    INFO("candidate " << c);
+    CHECK(three.scores[c].residual == one.scores[c].residual);
+    CHECK(three.scores[c].orientation_ratio == one.scores[c].orientation_ratio);
+    CHECK(three.scores[c].energy == one.scores[c].energy);
+    CHECK(three.scores[c].trimmed_curvature_error == one.scores[c].trimmed_curvature_error);
+  }
+  // a candidate without a matched basis vertex is an error on any thread count
+  const std::vector<VertexMap> with_unmatched = {id, unmatched, scrambled};
+  CHECK_THROWS_AS(choose_map(energy, ba, bb, with_unmatched, rule, p.b.V, 1.0, &fields, 3), InvalidInputError);
+}

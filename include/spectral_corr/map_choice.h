@@ -11,6 +11,7 @@
 /// sees it. The descriptor energy is evaluated on the same terms for every candidate, in the same
 /// basis: the descriptors see front from back, the orientation term sees the mirror.
 
+#include <spectral_corr/core/parallel.h>
 #include <spectral_corr/descriptor_fmap.h>
 #include <spectral_corr/exceptions.h>
 #include <spectral_corr/laplace_basis.h>
@@ -21,6 +22,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <optional>
 #include <string>
@@ -221,6 +223,42 @@ inline double map_separation(const Eigen::MatrixXd& dst_positions, double unit, 
   return sum / static_cast<double>(count) / unit;
 }
 
+namespace detail {
+/// choose_map()'s score of one candidate map \p m (k: energy.k; kr: the residual's size;
+/// dst_row: the target basis row of each target vertex, -1 outside the basis).
+inline CandidateScore candidate_score(const FunctionalMapEnergy& energy, const LaplaceBasis& src,
+                                      const LaplaceBasis& dst, const VertexMap& m, int k, int kr,
+                                      const std::vector<int>& dst_row, const MapChoiceRule& rule,
+                                      const CurvatureFields* curvature) {
+  const int dst_vertices = static_cast<int>(dst_row.size());
+  CandidateScore score;
+  const Eigen::MatrixXd C = functional_map_of(src, dst, m, k);
+  const Eigen::MatrixXd Cr = kr == k ? C : functional_map_of(src, dst, m, kr);
+  double sum = 0, refined_sum = 0, mass = 0;
+  for (size_t r = 0; r < src.vertices.size(); ++r) {
+    const int v = src.vertices[r];
+    const int w = v < m.size() ? m(v) : -1;
+    if (w < 0 || w >= dst_vertices || dst_row[w] < 0) continue;
+    sum += src.mass(r) * (src.functions.row(r).head(kr) * Cr - dst.functions.row(dst_row[w]).head(kr)).squaredNorm();
+    if (kr != k)
+      refined_sum +=
+          src.mass(r) * (src.functions.row(r).head(k) * C - dst.functions.row(dst_row[w]).head(k)).squaredNorm();
+    mass += src.mass(r);
+  }
+  score.residual = sum / mass / kr;
+  score.refined_residual = kr == k ? score.residual : refined_sum / mass / k;
+  const double preserving = commutator_energy(C, energy.Ot, energy.Os, energy.orientation_sign);
+  const double reversing = commutator_energy(C, energy.Ot, energy.Os, -energy.orientation_sign);
+  score.orientation_ratio = reversing > 0 ? preserving / reversing : std::numeric_limits<double>::quiet_NaN();
+  score.energy = energy(C);
+  if (curvature) {
+    score.curvature_error = curvature_error(src, dst, *curvature, m);
+    score.trimmed_curvature_error = trimmed_curvature_error(src, dst, *curvature, m, rule.curvature_keep);
+  }
+  return score;
+}
+}  // namespace detail
+
 /// \brief Score each candidate by the functional map it induces in energy.k eigenfunctions
 /// (functional_map_of), then choose: candidates that reverse orientation (ratio > 1) are out
 /// unless all do; among the rest the lowest residual, but a challenger replaces candidate 0
@@ -242,13 +280,15 @@ inline double map_separation(const Eigen::MatrixXd& dst_positions, double unit, 
 ///                       rule.twin_separation
 /// \param curvature  the two shapes' curvature_fields over the bases' rows: each score's
 ///                   curvature errors; needed with rule.twin_curvature or rule.joint
-/// \throw InvalidInputError for no candidates, a candidate without any matched basis vertex, a
-///        twin_separation without positions or unit, a twin_curvature or joint rule without
-///        curvature fields, or a curvature_keep outside (0, 1]
+/// \param threads    the candidates are scored side by side on up to this many threads (0 = all
+///                   cores); the scores and the choice do not depend on it
+/// \throw InvalidInputError for no candidates, a candidate without any matched basis vertex (the
+///        first such candidate's), a twin_separation without positions or unit, a twin_curvature
+///        or joint rule without curvature fields, or a curvature_keep outside (0, 1]
 inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasis& src, const LaplaceBasis& dst,
                             const std::vector<VertexMap>& candidates, const MapChoiceRule& rule,
                             const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd(), double dst_unit = 0,
-                            const CurvatureFields* curvature = nullptr) {
+                            const CurvatureFields* curvature = nullptr, int threads = 1) {
   if (candidates.empty()) throw InvalidInputError("choose_map: no candidate map");
   const bool twins = rule.residual_size > 0 && rule.twin_separation > 0;
   if (twins && (dst_positions.rows() == 0 || !(dst_unit > 0)))
@@ -271,34 +311,21 @@ inline MapChoice choose_map(const FunctionalMapEnergy& energy, const LaplaceBasi
   std::vector<int> dst_row(dst_vertices, -1);
   for (size_t r = 0; r < dst.vertices.size(); ++r) dst_row[dst.vertices[r]] = static_cast<int>(r);
   MapChoice out;
-  for (const VertexMap& m : candidates) {
-    CandidateScore score;
-    const Eigen::MatrixXd C = functional_map_of(src, dst, m, k);
-    const Eigen::MatrixXd Cr = kr == k ? C : functional_map_of(src, dst, m, kr);
-    double sum = 0, refined_sum = 0, mass = 0;
-    for (size_t r = 0; r < src.vertices.size(); ++r) {
-      const int v = src.vertices[r];
-      const int w = v < m.size() ? m(v) : -1;
-      if (w < 0 || w >= dst_vertices || dst_row[w] < 0) continue;
-      sum += src.mass(r) * (src.functions.row(r).head(kr) * Cr - dst.functions.row(dst_row[w]).head(kr)).squaredNorm();
-      if (kr != k)
-        refined_sum +=
-            src.mass(r) * (src.functions.row(r).head(k) * C - dst.functions.row(dst_row[w]).head(k)).squaredNorm();
-      mass += src.mass(r);
+  out.scores.resize(candidates.size());
+  // each candidate's score on its own; a failure is reported for the first failing candidate,
+  // whichever thread met it first
+  std::vector<std::exception_ptr> failures(candidates.size());
+  parallel_for_each(static_cast<int>(candidates.size()), threads, [&](int c) {
+    try {
+      out.scores[c] = detail::candidate_score(energy, src, dst, candidates[c], k, kr, dst_row, rule, curvature);
+    } catch (...) {
+      failures[c] = std::current_exception();
     }
-    score.residual = sum / mass / kr;
-    score.refined_residual = kr == k ? score.residual : refined_sum / mass / k;
-    const double preserving = detail::commutator_energy(C, energy.Ot, energy.Os, energy.orientation_sign);
-    const double reversing = detail::commutator_energy(C, energy.Ot, energy.Os, -energy.orientation_sign);
-    score.orientation_ratio = reversing > 0 ? preserving / reversing : std::numeric_limits<double>::quiet_NaN();
-    score.energy = energy(C);
-    if (curvature) {
-      score.curvature_error = curvature_error(src, dst, *curvature, m);
-      score.trimmed_curvature_error = trimmed_curvature_error(src, dst, *curvature, m, rule.curvature_keep);
-    }
-    out.scores.push_back(score);
-  }
+  });
+  for (const std::exception_ptr& failure : failures)
+    if (failure) std::rethrow_exception(failure);
   auto reversed = [&](size_t c) { return out.scores[c].orientation_ratio > 1.0; };
+
   bool any_preserving = false;
   for (size_t c = 0; c < candidates.size(); ++c) any_preserving = any_preserving || !reversed(c);
   auto eligible = [&](size_t c) { return !any_preserving || !reversed(c); };
@@ -505,7 +532,10 @@ inline FlipFreeResult choose_flip_free(const FunctionalMapEnergy& energy, const 
                                        const CurvatureFields* curvature = nullptr) {
   FlipFreeResult out;
   out.descriptor_solve_residual = candidate.solve_residual;
-  out.choice = choose_map(energy, src_basis, dst_basis, {map, candidate.screened}, options.margin);
+  MapChoiceRule rule;
+  rule.margin = options.margin;
+  out.choice = choose_map(energy, src_basis, dst_basis, {map, candidate.screened}, rule, Eigen::MatrixXd(), 0, nullptr,
+                          threads);
   out.descriptor_map_chosen = out.choice.chosen == 1;
   if (curvature && options.curvature_margin > 0) {
     for (const VertexMap* m : {&map, static_cast<const VertexMap*>(&candidate.screened)})

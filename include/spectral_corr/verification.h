@@ -151,9 +151,8 @@ inline Verification verify_maps(const FunctionalMapEnergy& energy, const Laplace
                                 int threads = 1, const Eigen::MatrixXd& dst_positions = Eigen::MatrixXd(),
                                 double dst_unit = 0, const CurvatureFields* curvature = nullptr) {
   if (seeds.empty()) throw InvalidInputError("verify_maps: no seed map");
-  // One ZoomOut per thread rather than each on every thread: its fits and basis products run on
-  // one core, only its nearest-neighbour searches on several (zoomout's result does not depend
-  // on its thread count, so neither does this one's).
+  // One ZoomOut per thread rather than each on every thread: its solves and gathers run on one
+  // core (zoomout's result does not depend on its thread count, so neither does this one's).
   const int workers = std::min(resolve_threads(threads), static_cast<int>(seeds.size()));
   const int threads_each = std::max(1, resolve_threads(threads) / workers);
   std::vector<VertexMap> screened(seeds.size());
@@ -170,7 +169,7 @@ inline Verification verify_maps(const FunctionalMapEnergy& energy, const Laplace
   rule.joint = options.joint;
   rule.joint_margin = options.joint_margin;
   rule.curvature_keep = options.curvature_keep;
-  out.choice = choose_map(energy, src, dst, screened, rule, dst_positions, dst_unit, curvature);
+  out.choice = choose_map(energy, src, dst, screened, rule, dst_positions, dst_unit, curvature, threads);
   out.chosen = out.choice.chosen;
   out.screened = std::move(screened);
   return out;
