@@ -239,14 +239,15 @@ inline ZoomOutResult zoomout(const LaplaceBasis& src, const LaplaceBasis& dst, c
   Eigen::MatrixXd query_points_all;  // the local search's queries, one column per source row, gathered once
   std::vector<int> image_rows(static_cast<size_t>(nf));
   for (int k = std::min(options.initial_size, final_size);; k = std::min(k + step, final_size)) {
-    // C minimizes sum over the fit rows of mass * |Φs[v] C - Φt[T(v)]|^2 (on all rows with
-    // M-orthonormal Φs that is C = Φs^T Ms Φt[T]; on a subset, the normal equations)
-    // gathered column by column: a row of the column-major basis is strided, a column is not
+    // the fit rows' images, gathered column by column: a row of the column-major basis is
+    // strided, a column is not
     for (int i = 0; i < nf; ++i) image_rows[i] = image(fit_rows[i]);
     Eigen::MatrixXd B(nf, k);
     for (int c = 0; c < k; ++c)
       for (int i = 0; i < nf; ++i) B(i, c) = dst.functions(image_rows[i], c);
-    // both products of an iteration in blocks on both cores: two thirds of ZoomOut's time
+    // C minimizes sum over the fit rows of mass * |Φs[v] C - Φt[T(v)]|^2 (on all rows with
+    // M-orthonormal Φs that is C = Φs^T Ms Φt[T]; on a subset, the normal equations). Both
+    // products of an iteration run in row blocks on both cores: two thirds of ZoomOut's time.
     const Eigen::Index half = std::max(24, k / 2 / 24 * 24);  // a multiple of 24: 2 blocks from 48 functions
     const Eigen::MatrixXd C =
         gram_all.topLeftCorner(k, k).ldlt().solve(detail::product_in_row_blocks(AtW_all.topRows(k), B, half, threads));
