@@ -11,6 +11,10 @@
 #include <string>
 #include <vector>
 
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
+
 namespace sc_cli {
 
 namespace sc = spectral_corr;
@@ -18,6 +22,20 @@ namespace sc = spectral_corr;
 // Exit codes (documented in --help).
 enum Exit : int { kOk = 0, kInternal = 1, kUsage = 2, kBadInput = 3, kSolver = 4, kOutput = 5, kPairsFailed = 6,
                   kInterrupted = 130 };
+
+// The pipeline allocates and frees temporaries of a few megabytes by the hundred (ZoomOut's
+// per-iteration matrices, the assignment's affinity matrices). glibc gives each such block a
+// fresh mmap by default, whose pages fault in zeroed on first touch: ~195k page faults per 5k
+// pair, about 7 % of its cycles (perf). Serving blocks up to 64 MB from the heap, and returning
+// memory to the system only when 256 MB are free, reuses them: page faults 195k -> 57k per 5k
+// pair, a few percent of the wall time, for 30-50 MB more peak RSS (bench/results/
+// speed_2026-12-21.md). A process-wide policy, so the CLI sets it, not the library.
+inline void tune_allocator() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+#endif
+}
 
 inline std::string fixed(double x, int digits = 3) {
   char buf[64];

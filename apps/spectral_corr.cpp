@@ -221,6 +221,7 @@ int run(const CliArgs& a, sc::PipelineOptions o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  sc_cli::tune_allocator();
   // `spectral_corr batch ...`: many pairs (batch.cpp). A mesh file cannot be called "batch":
   // read_mesh needs an extension.
   if (argc >= 2 && std::string(argv[1]) == "batch") return sc_cli::batch_main(argc - 1, argv + 1);
