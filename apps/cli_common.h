@@ -118,13 +118,14 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
                  "ones move each image locally (0 = global in every iteration)")
       ->check(CLI::Range(0, 1000))->capture_default_str();
   add_zoomout_schedule(app, "--polish", o.polish, "second ZoomOut",
-                       "last, a second ZoomOut seeded by the chosen map: its final basis size (0 = off; needs --zoomout)");
+                       "last, a second ZoomOut seeded by the chosen map: its final basis size (0 = off; needs --zoomout; "
+                       "the bases are made this large)");
   app.add_option("--verify", o.verification.max_candidates,
                  "solutions nearly as consistent as the chosen one, each extended to a dense map and judged by "
                  "the flip-free criterion, the chosen one included (0 or 1 = off; needs --zoomout)")
       ->check(CLI::Range(0, 20))->capture_default_str();
   app.add_option("--verify-size", o.verification.screening.final_size,
-                 "basis size of the short ZoomOut each verified solution is judged after")
+                 "basis size of the short ZoomOut each verified solution is judged after (the bases are made this large)")
       ->check(CLI::Range(2, 1000))->capture_default_str();
   app.add_option("--verify-residual-size", o.verification.residual_size,
                  "eigenfunctions the verified solutions' residual is measured in (0 = the flip-free "

@@ -236,6 +236,23 @@ TEST_CASE("prepare_shape: the per-shape results, and clear errors", "[pipeline][
   CHECK_THROWS_WITH(match_prepared(A, A_off, o), Catch::Contains("target shape has a Laplace-Beltrami basis of 0"));
   off.zoomout.final_size = 200;  // above the verification's residual size (150): a larger basis
   CHECK_THROWS_WITH(match_prepared(A, A, off), Catch::Contains("source shape has a Laplace-Beltrami basis of 150"));
+  // every stage that reads the basis sizes it: a polish (or a verification screening) above the
+  // other sizes gets a basis that large rather than being clamped silently to a smaller one
+  PipelineOptions wide = o;
+  wide.polish.final_size = 180;
+  CHECK(detail::basis_options(wide).size == 180);
+  const PreparedShape A_wide = prepare_shape(a, wide);
+  CHECK(A_wide.basis.functions.cols() == 180);
+  CHECK_THROWS_WITH(match_prepared(A, A, wide), Catch::Contains("the options ask for 180"));
+  wide = o;
+  wide.verification.screening.final_size = 170;
+  CHECK(detail::basis_options(wide).size == 170);
+  wide.verification.max_candidates = 1;  // no verification: its sizes do not count
+  CHECK(detail::basis_options(wide).size == detail::basis_options(PipelineOptions{}).size);
+  wide = o;
+  wide.zoomout.final_size = 0;  // no spectral refinement: no basis, whatever the polish asks
+  wide.polish.final_size = 180;
+  CHECK(detail::basis_options(wide).size == 0);
   // a target without its solver cannot be refined: a clear error, not a crash
   PreparedShape no_solver = A;
   no_solver.solver.reset();

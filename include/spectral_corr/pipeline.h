@@ -37,6 +37,7 @@
 #include <spectral_corr/zoomout.h>
 #include <optional>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <future>
@@ -281,13 +282,17 @@ void report_samplings(const BasicPreparedShape<Solver>& src, const BasicPrepared
                             ", target " + std::to_string(out.num_dst_samples) + "): mesh too small");
 }
 
-/// The options of a shape's Laplace–Beltrami basis: as many functions as ZoomOut's final size,
-/// or the verification's residual size when that is larger (and the verification is on).
+/// The options of a shape's Laplace–Beltrami basis: as many functions as the largest of the
+/// stages that use it ask for (ZoomOut's final size, the polish's, and, when the verification is
+/// on, its screening size and residual size). Each of those stages clamps its size to the basis,
+/// so a basis sized by ZoomOut alone would have run `--polish 250` silently at 150.
 inline LaplaceBasisOptions basis_options(const PipelineOptions& o) {
   LaplaceBasisOptions b;
   b.size = o.zoomout.final_size;
-  if (o.zoomout.final_size > 0 && o.verification.max_candidates > 1)
-    b.size = std::max(b.size, o.verification.residual_size);
+  if (o.zoomout.final_size == 0) return b;  // no spectral stage runs: no basis
+  b.size = std::max(b.size, o.polish.final_size);
+  if (o.verification.max_candidates > 1)
+    b.size = std::max({b.size, o.verification.residual_size, o.verification.screening.final_size});
   return b;
 }
 
