@@ -106,8 +106,10 @@ struct PipelineOptions {
   /// 0.0278 -> 0.0274 (161), and a third pass changes nothing more (bench/results/
   /// polish_2026-12-20.md). Kept unless it fits its functional map worse than its seed (1 of 48
   /// TOSCA and 7 of 161 FAUST pairs keep the seed). It searches globally up to 30 functions, as the
-  /// first one does, then moves every image locally, and fits every vertex. Its sizes
-  /// are clamped to the bases' (which it does not widen: 150 by default, the verification's).
+  /// first one does, then moves every image locally, and fits every vertex. A final size above the
+  /// other stages' makes the bases that large (detail::basis_options): 200 or 250 functions give
+  /// TOSCA 5k 0.0136 / 0.0132 instead of 0.0144 and FAUST nothing, for 1.13x / 1.45x the time
+  /// of a pair (bench/results/polish_size_2026-12-21.md).
   ZoomOutOptions polish = polish_defaults();
   /// Meshes above proxy.max_vertices are matched through a decimated proxy, the map lifted back
   /// (proxy.h; prepare_shape() and match(), not the *_with() functions over a caller's solver).
