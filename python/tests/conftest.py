@@ -108,7 +108,7 @@ def network_shapes(count=6, subdivisions=2):
 #: a fraction of a second), the refinement and the spectral refinement on
 # verify_residual_size 0: the verification's residual in the refinement's 40 functions (its default,
 # 150, would make these small shapes' bases 150 wide)
-NETWORK_OPTIONS = {"samples": 40, "zoomout": 40, "verify_residual_size": 0, "threads": 1}
+NETWORK_OPTIONS = {"samples": 40, "zoomout": 40, "polish": 40, "verify_size": 40, "verify_residual_size": 0, "threads": 1}
 
 
 def interrupt_child(script, ready, delay=0.0):
