@@ -120,6 +120,11 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
   add_zoomout_schedule(app, "--polish", o.polish, "second ZoomOut",
                        "last, a second ZoomOut seeded by the chosen map: its final basis size (0 = off; needs --zoomout; "
                        "the bases are made this large)");
+  app.add_option("--polish-global", o.polish.global_search_size,
+                 "second ZoomOut: largest basis size whose point map searches every target vertex; larger ones "
+                 "move each image locally (0 = global in every iteration: on FAUST 5k slightly more accurate, about "
+                 "2.5x the run time)")
+      ->check(CLI::Range(0, 1000))->capture_default_str();
   app.add_option("--verify", o.verification.max_candidates,
                  "solutions nearly as consistent as the chosen one, each extended to a dense map and judged by "
                  "the flip-free criterion, the chosen one included (0 or 1 = off; needs --zoomout)")

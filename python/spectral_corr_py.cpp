@@ -96,6 +96,7 @@ const NumberOption<int> int_options[] = {
     {"polish", [](O& o) -> int& { return o.polish.final_size; }, 0, 1000},
     {"polish_start", [](O& o) -> int& { return o.polish.initial_size; }, 1, 1000},
     {"polish_step", [](O& o) -> int& { return o.polish.step; }, 1, 1000},
+    {"polish_global", [](O& o) -> int& { return o.polish.global_search_size; }, 0, 1000},
     {"verify", [](O& o) -> int& { return o.verification.max_candidates; }, 0, 20},
     {"verify_size", [](O& o) -> int& { return o.verification.screening.final_size; }, 2, 1000},
     {"verify_residual_size", [](O& o) -> int& { return o.verification.residual_size; }, 0, 1000},
