@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
+#include <fcntl.h>
 #include <filesystem>
 #include <sstream>
 #include <string>
@@ -201,6 +202,59 @@ TEST_CASE("map_io: outputs that cannot be written are refused before anything is
   CHECK_THAT(io_error_of([] { check_writable(""); }), Contains("output path is empty"));
   CHECK(entries(dir) == (std::vector<std::string>{"file", "sub.map"}));
   CHECK(std::filesystem::is_empty(dir.path / "sub.map"));
+}
+
+TEST_CASE("map_io: a write through a symbolic link, into a FIFO, and over a file of another mode",
+          "[map_io]") {
+  // Found by a robustness sweep (2026-12-21): the temporary file was renamed over whatever the
+  // path named. As root, `-o /dev/full` replaced the device node with a regular file and reported
+  // success; a FIFO's reader got nothing; a symbolic link was replaced by a file; a mode-600 map
+  // came back 644.
+  TempDir dir;
+  VertexMap map(3);
+  map << 2, 0, 1;
+  SECTION("a symbolic link keeps pointing at its target, which gets the map") {
+    write_file(dir / "target.map", "old\n");
+    std::filesystem::create_symlink("target.map", dir / "link.map");
+    write_vertex_map(dir / "link.map", map);
+    CHECK(std::filesystem::is_symlink(dir.path / "link.map"));
+    CHECK(read_file(dir / "target.map") == "2\n0\n1\n");
+    CHECK(entries(dir) == (std::vector<std::string>{"link.map", "target.map"}));
+  }
+  SECTION("a link to a missing file is an error naming it") {
+    std::filesystem::create_symlink("nowhere.map", dir / "dangling.map");
+    CHECK_THAT(io_error_of([&] { write_vertex_map(dir / "dangling.map", map); }),
+               Contains("dangling.map: output path is a symbolic link to a missing file"));
+  }
+  SECTION("an existing file keeps its permission bits") {
+    write_file(dir / "private.map", "old\n");
+    ::chmod((dir / "private.map").c_str(), 0600);
+    write_vertex_map(dir / "private.map", map);
+    struct stat st {};
+    REQUIRE(::stat((dir / "private.map").c_str(), &st) == 0);
+    CHECK((st.st_mode & 07777) == 0600);
+    write_vertex_map(dir / "new.map", map);
+    REQUIRE(::stat((dir / "new.map").c_str(), &st) == 0);
+    CHECK((st.st_mode & 07777) == 0644);
+  }
+  SECTION("a FIFO is written in place: it stays a FIFO, and its reader gets the map") {
+    const std::string fifo = dir / "pipe.map";
+    REQUIRE(::mkfifo(fifo.c_str(), 0644) == 0);
+    // opened for reading first, without blocking, so the write's open finds a reader; had the
+    // write replaced the FIFO, this descriptor would read nothing, and no test would hang
+    const int reader = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);
+    REQUIRE(reader >= 0);
+    write_vertex_map(fifo, map);
+    std::string got;
+    char buf[256];
+    for (ssize_t n; (n = ::read(reader, buf, sizeof buf)) > 0;) got.append(buf, static_cast<size_t>(n));
+    ::close(reader);
+    CHECK(got == "2\n0\n1\n");
+    struct stat st {};
+    REQUIRE(::lstat(fifo.c_str(), &st) == 0);
+    CHECK(S_ISFIFO(st.st_mode));
+    CHECK(entries(dir) == std::vector<std::string>{"pipe.map"});
+  }
 }
 
 TEST_CASE("map_io: parent_directory", "[map_io]") {

@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <cstdio>
 #include <cstring>
+#include <fcntl.h>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -32,46 +33,111 @@ inline std::string parent_directory(const std::string& path) {
   return path.substr(0, slash);
 }
 
+/// \brief The file an output path names: a symbolic link is followed (writing through it updates
+/// its target and keeps the link, as a shell's `>` does); any other path is returned as given.
+/// \throw IoError for a link whose target does not exist
+inline std::string resolve_output_path(const std::string& path) {
+  struct stat st {};
+  if (::lstat(path.c_str(), &st) != 0 || !S_ISLNK(st.st_mode)) return path;
+  // a link to a device or a pipe (/dev/stdout -> /proc/self/fd/1 -> "pipe:[...]", which is no
+  // path) is opened through the link itself
+  if (::stat(path.c_str(), &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode)) return path;
+  char* real = ::realpath(path.c_str(), nullptr);
+  if (!real) throw IoError(path + ": output path is a symbolic link to a missing file (" + std::strerror(errno) + ")");
+  std::string out(real);
+  std::free(real);
+  return out;
+}
+
 /// \brief Throw IoError unless \p path can be created or replaced: its directory exists and is
-/// writable, and the path is not a directory. Meant to run before expensive work.
+/// writable, and the path is not a directory; or it is an existing special file (a device, a
+/// FIFO) this process may write to. Meant to run before expensive work.
 inline void check_writable(const std::string& path) {
   if (path.empty()) throw IoError("output path is empty");
+  const std::string target = resolve_output_path(path);
   struct stat st {};
-  if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) throw IoError(path + ": output path is a directory");
-  const std::string dir = parent_directory(path);
+  if (::stat(target.c_str(), &st) == 0) {
+    if (S_ISDIR(st.st_mode)) throw IoError(path + ": output path is a directory");
+    if (S_ISSOCK(st.st_mode)) throw IoError(path + ": output path is a socket");
+    if (!S_ISREG(st.st_mode)) {  // a device or a FIFO: written in place (write_file_atomically)
+      if (::access(target.c_str(), W_OK) != 0) throw IoError(path + ": output file is not writable");
+      return;
+    }
+  }
+  const std::string dir = parent_directory(target);
   if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
     throw IoError(path + ": output directory '" + dir + "' does not exist");
   if (::access(dir.c_str(), W_OK) != 0) throw IoError(path + ": output directory '" + dir + "' is not writable");
 }
 
+namespace detail {
+/// Write all of \p content to \p fd; false (errno set) on a failed or empty write.
+inline bool write_all(int fd, const std::string& content) {
+  size_t written = 0;
+  while (written < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      if (n == 0) errno = EIO;
+      return false;
+    }
+    written += static_cast<size_t>(n);
+  }
+  return true;
+}
+}  // namespace detail
+
 /// \brief Write \p content to \p path atomically: write a temporary file beside it, flush, rename.
+///
+/// - A symbolic link is followed: its target is replaced, the link kept (resolve_output_path).
+/// - An existing file keeps its permission bits (and, where this process may set them, its owner).
+///   A new file gets mode 0644.
+/// - An existing special file (a device such as /dev/null, a FIFO) is written in place, not
+///   replaced: renaming over it would destroy the node. Such a write cannot be atomic, and its
+///   errors (ENOSPC from /dev/full) are reported.
 /// \throw IoError naming the path and the system error
 inline void write_file_atomically(const std::string& path, const std::string& content) {
   check_writable(path);
-  std::string tmpl = path + ".tmp.XXXXXX";
+  const std::string target = resolve_output_path(path);
+  struct stat existing {};
+  const bool exists = ::stat(target.c_str(), &existing) == 0;
+  if (exists && !S_ISREG(existing.st_mode)) {
+    const int fd = ::open(target.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC);
+    if (fd < 0) throw IoError(path + ": cannot open for writing: " + std::strerror(errno));
+    if (!detail::write_all(fd, content)) {
+      const int e = errno;
+      ::close(fd);
+      throw IoError(path + ": write failed: " + std::strerror(e));
+    }
+    if (::close(fd) != 0) throw IoError(path + ": write failed: " + std::strerror(errno));
+    return;
+  }
+  std::string tmpl = target + ".tmp.XXXXXX";
   std::vector<char> name(tmpl.begin(), tmpl.end());
   name.push_back('\0');
   const int fd = ::mkstemp(name.data());
   if (fd < 0) throw IoError(path + ": cannot create a temporary file: " + std::strerror(errno));
   const std::string tmp(name.data());
-  size_t written = 0;
-  while (written < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + written, content.size() - written);
-    if (n <= 0) {
-      const int e = errno;
-      ::close(fd);
-      ::unlink(tmp.c_str());
-      throw IoError(path + ": write failed: " + std::strerror(e));
+  if (!detail::write_all(fd, content)) {
+    const int e = errno;
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw IoError(path + ": write failed: " + std::strerror(e));
+  }
+  if (exists) {
+    ::fchmod(fd, existing.st_mode & 07777);
+    if (::fchown(fd, existing.st_uid, existing.st_gid) != 0) {
+      // not permitted for another user's file: the new file is this process's, as any rewrite is
     }
-    written += static_cast<size_t>(n);
+  } else {
+    ::fchmod(fd, 0644);
   }
   if (::fsync(fd) != 0 || ::close(fd) != 0) {
     const int e = errno;
     ::unlink(tmp.c_str());
     throw IoError(path + ": write failed: " + std::strerror(e));
   }
-  ::chmod(tmp.c_str(), 0644);
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+  if (std::rename(tmp.c_str(), target.c_str()) != 0) {
     const int e = errno;
     ::unlink(tmp.c_str());
     throw IoError(path + ": cannot rename the temporary file into place: " + std::strerror(e));
