@@ -14,5 +14,6 @@ install(TARGETS spectral_corr_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 add_executable(spectral_eval spectral_eval.cpp)
 target_link_libraries(spectral_eval PRIVATE spectral_corr::spectral_corr CLI11::CLI11)
+target_compile_definitions(spectral_eval PRIVATE SPECTRAL_CORR_VERSION="${PROJECT_VERSION}")  # cli_common.h
 target_compile_options(spectral_eval PRIVATE -Wall -Wextra)
 install(TARGETS spectral_eval RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

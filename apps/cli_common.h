@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
@@ -35,6 +36,45 @@ inline void tune_allocator() {
   mallopt(M_MMAP_THRESHOLD, 64 << 20);
   mallopt(M_TRIM_THRESHOLD, 256 << 20);
 #endif
+}
+
+/// A file the command reads or writes, with the flag that named it ("MAP (-o)", "SRC").
+struct NamedPath {
+  std::string role, path;
+};
+
+/// \brief Whether two paths name the same file: the same inode when both exist, else the same
+/// absolute path once symbolic links, "." and ".." are resolved (a file not yet written).
+inline bool same_file(const std::string& a, const std::string& b) {
+  namespace fs = std::filesystem;
+  std::error_code ec_a, ec_b;
+  if (fs::exists(a, ec_a) && fs::exists(b, ec_b)) {
+    std::error_code ec;
+    return fs::equivalent(a, b, ec);
+  }
+  std::error_code ec;
+  const fs::path ca = fs::weakly_canonical(fs::absolute(a, ec), ec);
+  const fs::path cb = fs::weakly_canonical(fs::absolute(b, ec), ec);
+  return !ec && ca == cb;
+}
+
+/// \brief The first collision among a command's files: an output that is one of the inputs (a
+/// typo in -o would silently replace a mesh with a map) or two outputs that are one file (the
+/// second would silently replace the first). Empty paths are ignored.
+/// \return a message naming both, or "" when every path is distinct
+inline std::string path_collision(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs) {
+  for (size_t o = 0; o < outputs.size(); ++o) {
+    if (outputs[o].path.empty()) continue;
+    for (const NamedPath& in : inputs)
+      if (!in.path.empty() && same_file(outputs[o].path, in.path))
+        return outputs[o].role + " '" + outputs[o].path + "' is the input " + in.role +
+               ": an output must not overwrite an input";
+    for (size_t p = 0; p < o; ++p)
+      if (!outputs[p].path.empty() && same_file(outputs[o].path, outputs[p].path))
+        return outputs[o].role + " '" + outputs[o].path + "' is also " + outputs[p].role +
+               ": each output needs its own file";
+  }
+  return "";
 }
 
 inline std::string fixed(double x, int digits = 3) {

@@ -150,12 +150,44 @@ void write_outputs(const CliArgs& a, const sc::Mesh& src, const sc::Mesh& dst, c
 }
 
 
+/// Whether \p path is one of the files `--hypothesis-maps DIR` writes: DIR/hypothesis_<n>.txt.
+bool is_hypothesis_map(const std::string& path, const std::string& dir) {
+  const std::filesystem::path p(path);
+  const std::string name = p.filename().string(), prefix = "hypothesis_", suffix = ".txt";
+  if (name.size() <= prefix.size() + suffix.size() || name.rfind(prefix, 0) != 0 ||
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+    return false;
+  const std::string number = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+  if (number.find_first_not_of("0123456789") != std::string::npos) return false;
+  return same_file(p.parent_path().empty() ? "." : p.parent_path().string(), dir);
+}
+
+/// The files this run writes, each named by its flag. A file that is also one of the hypothesis
+/// maps is listed again under that role, so path_collision() reports it.
+std::vector<NamedPath> output_files(const CliArgs& a) {
+  std::vector<NamedPath> out = {{"MAP (-o)", a.map_path}, {"--base-map", a.base_map_path}};
+  if (!a.viz_prefix.empty()) {
+    out.push_back({"--viz's source mesh", a.viz_prefix + "_src.ply"});
+    out.push_back({"--viz's target mesh", a.viz_prefix + "_dst.ply"});
+  }
+  if (!a.hypothesis_dir.empty())
+    for (const NamedPath& file : std::vector<NamedPath>(out))
+      if (is_hypothesis_map(file.path, a.hypothesis_dir)) out.push_back({"a --hypothesis-maps file", file.path});
+  return out;
+}
+
 int run(const CliArgs& a, sc::PipelineOptions o) {
   auto log = [&](const std::string& s) {
     if (!a.quiet) std::cerr << "[spectral_corr] " << s << "\n";
   };
   int stage = kOutput;
   std::string files;  // pipeline errors say "source"/"target" but not which file: add the names
+  // No output may be an input or another output (checked before anything is written).
+  const std::string collision = path_collision({{"SRC", a.src}, {"DST", a.dst}}, output_files(a));
+  if (!collision.empty()) {
+    std::cerr << "spectral_corr: error: " << collision << "\n";
+    return kUsage;
+  }
   try {
     // Output paths first: a typo in -o must not cost a full run.
     sc::check_writable(a.map_path);

@@ -1,4 +1,6 @@
 // spectral_eval: score a dense map with the Princeton protocol (geodesic error on DST / sqrt(area)).
+#include "cli_common.h"
+
 #include <spectral_corr/spectral_corr.h>
 
 #include <CLI/CLI.hpp>
@@ -10,6 +12,7 @@
 #include <optional>
 #include <random>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -152,15 +155,32 @@ void report(const sc::Evaluation& ev, const EvalArgs& args) {
   std::cout << buf;
 }
 
+/// The curve's output errors, told apart from the inputs' (exit 5, not 3).
+struct CurveError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 /// Load, score, report.
 void run(const EvalArgs& args) {
-  if (!args.curve_path.empty()) sc::check_writable(args.curve_path);
+  if (!args.curve_path.empty()) {
+    try {
+      sc::check_writable(args.curve_path);
+    } catch (const sc::IoError& e) {
+      throw CurveError(e.what());
+    }
+  }
   const sc::Mesh src = sc::read_mesh(args.src_path);
   const sc::Mesh dst = sc::read_mesh(args.dst_path);
   const sc::VertexMap map = sc::read_vertex_map(args.map_path, src.num_vertices());
   const sc::GroundTruth gt = subsample(load_ground_truth(args, src, dst), args.samples, args.seed);
   const sc::Evaluation ev = score(args, dst, map, gt);
-  if (!args.curve_path.empty()) write_curve(args.curve_path, ev);
+  if (!args.curve_path.empty()) {
+    try {
+      write_curve(args.curve_path, ev);
+    } catch (const sc::IoError& e) {
+      throw CurveError(e.what());
+    }
+  }
   report(ev, args);
 }
 
@@ -169,9 +189,20 @@ void run(const EvalArgs& args) {
 int main(int argc, char** argv) {
   EvalArgs args;
   if (const std::optional<int> status = parse(argc, argv, args)) return *status;
+  const std::string collision = sc_cli::path_collision(
+      {{"SRC", args.src_path}, {"DST", args.dst_path}, {"MAP", args.map_path}, {"--gt-src", args.gt_src},
+       {"--gt-dst", args.gt_dst}, {"--sym", args.sym}, {"--gt-dst-sym", args.gt_dst_sym}},
+      {{"--curve", args.curve_path}});
+  if (!collision.empty()) {
+    std::cerr << "spectral_eval: error: " << collision << "\n";
+    return 2;
+  }
   try {
     run(args);
     return 0;
+  } catch (const CurveError& e) {
+    std::cerr << "spectral_eval: error: " << e.what() << "\n";
+    return 5;
   } catch (const sc::IoError& e) {
     std::cerr << "spectral_eval: error: " << e.what() << "\n";
     return 3;

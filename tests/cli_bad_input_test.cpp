@@ -479,6 +479,49 @@ TEST_CASE("usage errors exit 2", "[cli][usage]") {
   }
 }
 
+TEST_CASE("an output that is an input or another output: exit 2 before any work, every file untouched",
+          "[cli][usage]") {
+  // Found by a robustness sweep (2026-12-21): `-o SRC` replaced the source mesh with the map,
+  // `--base-map` equal to `-o` left MAP holding the base map, and `--viz` could write over MAP,
+  // all with exit 0.
+  SC_REQUIRE_CLI();
+  TempDir dir;
+  const std::string good = good_off(dir), other = dir / "other.off";
+  sc::write_mesh(other, sc::procedural::icosphere(2));
+  const std::string mesh_bytes = sc_test::read_file(good);
+  sc_test::write_file(dir / "m.map", "# an earlier map\n");
+  fs::create_directories(dir / "hyp");
+  struct Collision {
+    std::string name;
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::string dot_good = (dir.path / "." / "good.off").string();
+  const std::vector<Collision> cases = {
+      {"-o is SRC", {good, other, "-o", good}, "is the input SRC"},
+      {"-o is DST (another spelling of it)", {other, good, "-o", dot_good}, "is the input DST"},
+      {"--base-map is SRC", {good, other, "-o", dir / "new.map", "--base-map", good}, "is the input SRC"},
+      {"--base-map is -o", {good, other, "-o", dir / "m.map", "--base-map", dir / "m.map"}, "is also MAP (-o)"},
+      {"a --viz file is -o", {good, other, "-o", dir / "m.map_src.ply", "--viz", dir / "m.map"}, "is also MAP (-o)"},
+      {"-o is a --hypothesis-maps file",
+       {good, other, "-o", dir / "hyp/hypothesis_2.txt", "--hypothesis-maps", dir / "hyp"}, "is also MAP (-o)"},
+  };
+  for (const Collision& c : cases) {
+    DYNAMIC_SECTION(c.name) {
+      const RunResult r = run_cli(c.args);
+      INFO(r.describe());
+      REQUIRE(r.exited);
+      CHECK(r.code == 2);
+      CHECK_THAT(r.err, Catch::Contains(c.message));
+      CHECK(r.err.find("reading ") == std::string::npos);  // before any mesh is read
+      CHECK(sc_test::read_file(good) == mesh_bytes);
+      CHECK(sc_test::read_file(dir / "m.map") == "# an earlier map\n");
+      CHECK_FALSE(exists(dir / "new.map"));
+      CHECK(fs::is_empty(dir.path / "hyp"));
+    }
+  }
+}
+
 namespace {
 
 /// The asymmetric test shape (articulated_tube, no intrinsic symmetry) as OFF text with quads
