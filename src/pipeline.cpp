@@ -81,11 +81,15 @@ namespace {
 PreparedShape prepare_validated_shape(const Mesh& mesh, const PipelineOptions& options, const std::string& where,
                                       std::chrono::steady_clock::time_point t0) {
   ProxyMesh proxy;
-  const bool decimate = options.proxy.max_vertices > 0 && mesh.V.rows() > options.proxy.max_vertices;
+  // Only vertices of faces count: unreferenced ones are never matched (and no decimation can
+  // remove them), so 12000 stray points beside a 2.5k-vertex surface used to send it through a
+  // proxy that collapsed the surface to 4 vertices.
+  const Eigen::Index surface_vertices = referenced_vertex_count(mesh);
+  const bool decimate = options.proxy.max_vertices > 0 && surface_vertices > options.proxy.max_vertices;
   const auto t_proxy = std::chrono::steady_clock::now();
   if (decimate) {
     if (options.progress)
-      options.progress(where + ": decimating " + std::to_string(mesh.V.rows()) + " vertices to a proxy of " +
+      options.progress(where + ": decimating " + std::to_string(surface_vertices) + " vertices to a proxy of " +
                        std::to_string(options.proxy.vertices));
     proxy = decimate_to_proxy(mesh, options.proxy.vertices);
     validate_mesh(proxy.mesh, where + " (its decimated proxy)");

@@ -1,5 +1,6 @@
 // decimate_to_proxy (proxy.h): OpenMesh's decimater, in this file only.
 #include <spectral_corr/proxy.h>
+#include <spectral_corr/mesh_checks.h>
 
 #include "decimation_mesh.h"
 #include "quadric_first_decimater.h"
@@ -48,7 +49,10 @@ ProxyMesh decimate_to_proxy(const Mesh& mesh, int vertices) {
   decimater.add(aspect_ratio);
   decimater.module(aspect_ratio).set_aspect_ratio(1e5f);
   if (!decimater.initialize()) throw InvalidInputError("decimate_to_proxy: OpenMesh's decimater did not initialize");
-  decimater.decimate_to(static_cast<size_t>(vertices), decimater.module(quadric));
+  // decimate_to counts every vertex, and unreferenced ones cannot be collapsed: they are added
+  // to the target, so the surface keeps \p vertices
+  const Eigen::Index unreferenced = mesh.V.rows() - referenced_vertex_count(mesh);
+  decimater.decimate_to(static_cast<size_t>(vertices + unreferenced), decimater.module(quadric));
 
   // the surviving vertices, in their original order, at their original positions
   ProxyMesh out;

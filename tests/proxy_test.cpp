@@ -6,6 +6,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
+
 using namespace spectral_corr;
 
 namespace {
@@ -96,6 +98,42 @@ TEST_CASE("decimate_to_proxy: a midpoint-subdivided mesh gets a proxy without fa
     CHECK(count_degenerate_faces(proxy.mesh) == 0);
     CHECK_NOTHROW(validate_mesh(proxy.mesh, "proxy"));
     CHECK(proxy.mesh.F.rows() == 2 * proxy.mesh.V.rows() - 4);
+  }
+}
+
+namespace {
+/// \p mesh followed by \p count vertices that no face uses, scattered around it.
+Mesh with_unreferenced_vertices(const Mesh& mesh, int count) {
+  Mesh out = mesh;
+  out.V.conservativeResize(mesh.V.rows() + count, 3);
+  for (int i = 0; i < count; ++i)
+    out.V.row(mesh.V.rows() + i) = Eigen::RowVector3d(3 + 0.001 * i, std::sin(0.37 * i), std::cos(0.61 * i));
+  return out;
+}
+}  // namespace
+
+TEST_CASE("unreferenced vertices neither send a mesh through a proxy nor eat into its proxy's vertices",
+          "[proxy][pipeline]") {
+  // Found by a robustness sweep (2026-12-21): 12000 stray points beside a 2562-vertex surface
+  // counted against the proxy threshold, and the decimation, unable to remove them, collapsed the
+  // surface to 4 vertices: the map sent 2562 vertices to 5 targets, with exit 0.
+  const Mesh surface = procedural::creature(4, 0.3, -0.2, 0.2);  // 2562 vertices
+  SECTION("decimate_to_proxy keeps the requested surface vertices") {
+    const ProxyMesh proxy = decimate_to_proxy(with_unreferenced_vertices(surface, 3000), 600);
+    const Eigen::Index kept = referenced_vertex_count(proxy.mesh);
+    CHECK(kept >= 600);
+    CHECK(kept <= 620);
+    CHECK(proxy.mesh.V.rows() == kept + 3000);
+  }
+  SECTION("the pipeline matches the surface itself when only the stray points exceed the threshold") {
+    const Mesh src = with_unreferenced_vertices(surface, 3000);
+    const MatchResult r = match_through_proxies(src, surface, 5000, 2500);  // 5562 vertices, 2562 used
+    CHECK(r.src_proxy_vertices == 0);
+    REQUIRE(r.map.size() == src.num_vertices());
+    CHECK((r.map.tail(3000).array() == -1).all());  // stray points are not matched
+    const double err = mean_error_on_every_10th(r.map.head(surface.num_vertices()), surface);
+    INFO("mean geodesic error " << err);
+    CHECK(err < 0.01);  // the identity pair: exact up to the symmetric creature's noise
   }
 }
 

@@ -4,7 +4,9 @@
 
 #include <spectral_corr/types.h>
 
+#include <algorithm>
 #include <string>
+#include <vector>
 
 namespace spectral_corr {
 
@@ -25,6 +27,15 @@ void validate_mesh(const Mesh& mesh, const std::string& where, bool allow_degene
 /// \pre indices are valid
 /// \throw InvalidInputError naming \p where and the face
 void require_nondegenerate_faces(const Mesh& mesh, const std::string& where);
+
+/// \brief How many vertices at least one face uses (the others are never matched).
+/// \pre indices are in [0, #V)
+inline Eigen::Index referenced_vertex_count(const Mesh& mesh) {
+  std::vector<char> used(static_cast<size_t>(mesh.V.rows()), 0);
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) used[static_cast<size_t>(mesh.F(f, c))] = 1;
+  return static_cast<Eigen::Index>(std::count(used.begin(), used.end(), 1));
+}
 
 /// \brief Connected components of the face graph (vertices joined by an edge).
 /// \param[out] vertex_component  #V component id per vertex; unreferenced vertices get their own id
