@@ -234,6 +234,39 @@ TEST_CASE("unreferenced vertices are kept and reported", "[mesh_io]") {
   REQUIRE(rep.vertices_in_file == 6);
 }
 
+TEST_CASE("OFF: lines after the faces the header announces are not read, with a warning", "[mesh_io]") {
+  // Found by a robustness sweep (2026-12-21): a header announcing 10 faces too few, or text
+  // appended to a complete file, was read without a word.
+  TempDir dir;
+  const std::string tetra = "0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+  const std::string faces = "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  auto ignored = [&](const std::string& name, const std::string& text, Eigen::Index faces_read) {
+    write_file(dir / name, text);
+    MeshReadReport rep;
+    const Mesh m = read_mesh(dir / name, &rep);
+    CHECK(m.F.rows() == faces_read);
+    std::string warning;
+    for (const auto& w : rep.warnings)
+      if (w.find("the OFF header announces were not read") != std::string::npos) warning = w;
+    INFO(name << ": " << warning);
+    CHECK(!warning.empty());
+    return std::make_pair(rep.ignored_lines, warning);
+  };
+  // two faces announced of four (the reader then warns about an unreferenced vertex, too)
+  const auto [short_count, short_warning] = ignored("short.off", "OFF\n4 2 0\n" + tetra + faces, 2);
+  CHECK(short_count == 2);
+  CHECK_THAT(short_warning, Catch::Contains("2 lines after the 2 faces") && Catch::Contains("from line 9"));
+  const auto [text_count, text_warning] =
+      ignored("trailing.off", "OFF\n4 4 0\n" + tetra + faces + "\n# a comment\nhello world\n", 4);
+  CHECK(text_count == 1);  // blank lines and comments do not count
+  CHECK_THAT(text_warning, Catch::Contains("1 line after the 4 faces") && Catch::Contains("from line 13"));
+  MeshReadReport clean;
+  write_file(dir / "clean.off", "OFF\n4 4 0\n" + tetra + faces + "\n\n# the end\n");
+  read_mesh(dir / "clean.off", &clean);
+  CHECK(clean.ignored_lines == 0);
+  CHECK(clean.warnings.empty());
+}
+
 TEST_CASE("bad input throws one clear exception naming the file", "[mesh_io]") {
   TempDir dir;
   auto io_error = [&](const std::string& name, const std::string& bytes, const std::string& what) {

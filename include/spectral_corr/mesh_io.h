@@ -16,6 +16,7 @@ struct MeshReadReport {
   Eigen::Index triangulated_polygons = 0;   ///< polygons with more than 3 corners, fan-triangulated
   Eigen::Index unreferenced_vertices = 0;   ///< vertices used by no face (kept, they keep their index)
   Eigen::Index reoriented_faces = 0;        ///< faces whose winding was flipped to agree with neighbours
+  Eigen::Index ignored_lines = 0;           ///< OFF: non-empty lines after the faces the header announces, not read
   std::vector<std::string> warnings;        ///< human-readable notes on all of the above
 };
 

@@ -104,6 +104,11 @@ OffScan scan_off(const Ctx& ctx, std::string_view data, std::string& for_openmes
     split(line, tok);
     read_off_face(ctx, lines, tok, f, out.raw, for_openmesh);
   }
+  // What follows the announced faces is not read (OFF has no end marker), but a header that
+  // announces too few faces, or a second mesh appended, must not go unnoticed: read_mesh warns.
+  while (lines.next(line)) {
+    if (out.raw.ignored_lines++ == 0) out.raw.first_ignored_line = lines.number();
+  }
   check_index_range(ctx, out.raw);
   return out;
 }

@@ -18,6 +18,9 @@ struct RawMesh {
   std::vector<double> xyz;            ///< 3 per vertex
   std::vector<std::int64_t> corners;  ///< polygon corners, concatenated
   std::vector<std::size_t> start;     ///< polygon p is corners[start[p] .. start[p+1]); size #P+1
+  /// OFF: non-empty, non-comment lines after the faces the header announces (ignored), and the
+  /// line number of the first of them
+  std::size_t ignored_lines = 0, first_ignored_line = 0;
   RawMesh() { start.push_back(0); }
   std::size_t num_vertices() const { return xyz.size() / 3; }
   std::size_t num_polygons() const { return start.size() - 1; }

@@ -161,6 +161,8 @@ Mesh read_mesh_from_memory(std::string bytes, const std::string& path, MeshReadR
   io::RawMesh raw = io::read_raw(ctx, ext, bytes);
   rep.vertices_in_file = static_cast<Eigen::Index>(raw.num_vertices());
   rep.polygons_in_file = static_cast<Eigen::Index>(raw.num_polygons());
+  rep.ignored_lines = static_cast<Eigen::Index>(raw.ignored_lines);
+  const std::size_t first_ignored_line = raw.first_ignored_line;
   if (raw.num_polygons() == 0) ctx.invalid("mesh has no faces");
   Mesh mesh = io::triangulate(ctx, raw, rep);
   raw = io::RawMesh();
@@ -170,6 +172,11 @@ Mesh read_mesh_from_memory(std::string bytes, const std::string& path, MeshReadR
   validate_mesh(mesh, where, /*allow_degenerate=*/true);
   rep.reoriented_faces = orient_faces_consistently(mesh, where);
   io::add_warnings(mesh, ext, rep);
+  if (rep.ignored_lines > 0)
+    rep.warnings.push_back(io::cat(rep.ignored_lines, rep.ignored_lines == 1 ? " line" : " lines", " after the ",
+                                   rep.polygons_in_file,
+                                   " faces the OFF header announces were not read (from line ", first_ignored_line,
+                                   "): is the header's face count right?"));
   if (report) *report = std::move(rep);
   return mesh;
 }
