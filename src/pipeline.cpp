@@ -80,6 +80,14 @@ namespace {
 /// prepare_shape() of a mesh that passed validate_mesh(mesh, where).
 PreparedShape prepare_validated_shape(const Mesh& mesh, const PipelineOptions& options, const std::string& where,
                                       std::chrono::steady_clock::time_point t0) {
+  // validate_mesh() judges zero area relative to the mesh's own scale; the pipeline measures in
+  // sqrt(area), which underflows to 0 for coordinates around 1e-160 and below
+  if (!(surface_area(mesh) > 0)) {
+    char largest[32];
+    std::snprintf(largest, sizeof largest, "%.3g", mesh.V.cwiseAbs().maxCoeff());
+    throw InvalidInputError(where + ": its surface area is 0 in double precision (coordinates too small: the " +
+                            "largest is " + largest + "); scale the mesh up");
+  }
   ProxyMesh proxy;
   // Only vertices of faces count: unreferenced ones are never matched (and no decimation can
   // remove them), so 12000 stray points beside a 2.5k-vertex surface used to send it through a

@@ -1,5 +1,6 @@
 #include <spectral_corr/evaluation.h>
 #include <spectral_corr/map_io.h>
+#include <spectral_corr/mesh_checks.h>
 #include <spectral_corr/mesh_io.h>
 #include <spectral_corr/pipeline.h>
 #include <spectral_corr/procedural_meshes.h>
@@ -87,6 +88,19 @@ TEST_CASE("orientation: a symmetric creature matched to its mirror image and to 
   INFO("rotated copy: mean error " << error_identity << " against the identity, " << error_mirror << " against the mirror");
   CHECK(error_identity < 0.03);
   CHECK(error_mirror > 0.15);
+}
+
+TEST_CASE("a mesh too small for double precision is an error naming the mesh", "[pipeline]") {
+  // Found by a robustness sweep (2026-12-21): coordinates of 1e-300 pass validate_mesh (its zero
+  // area test is relative), but the area underflows; the message did not say which mesh.
+  const Mesh normal = procedural::icosphere(2);
+  Mesh tiny = normal;
+  tiny.V *= 1e-300;
+  REQUIRE_NOTHROW(validate_mesh(tiny, "tiny"));
+  CHECK_THROWS_WITH(match(tiny, normal), Catch::Contains("source mesh: its surface area is 0 in double precision") &&
+                                             Catch::Contains("scale the mesh up"));
+  CHECK_THROWS_WITH(match(normal, tiny), Catch::Contains("target mesh: its surface area is 0"));
+  CHECK_THROWS_AS(match(normal, tiny), InvalidInputError);
 }
 
 TEST_CASE("two poses of an articulated shape are matched accurately", "[pipeline]") {
