@@ -165,6 +165,10 @@ inline void add_refinement_options(CLI::App& app, sc::PipelineOptions& o) {
                  "move each image locally (0 = global in every iteration: on FAUST 5k slightly more accurate, about "
                  "2.5x the run time)")
       ->check(CLI::Range(0, 1000))->capture_default_str();
+  app.add_option("--extrinsic", o.extrinsic.iterations,
+                 "last, rounds of the extrinsic refinement: the source deformed as rigidly as possible towards its "
+                 "images, each vertex matched to the nearest target vertex (0 = off)")
+      ->check(CLI::Range(0, 100))->capture_default_str();
   app.add_option("--verify", o.verification.max_candidates,
                  "solutions nearly as consistent as the chosen one, each extended to a dense map and judged by "
                  "the flip-free criterion, the chosen one included (0 or 1 = off; needs --zoomout)")

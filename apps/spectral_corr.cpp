@@ -106,12 +106,15 @@ std::string verbose_report(const sc::MatchResult& r) {
                                         ? "refined map kept (the candidate's lower residual vetoed by its curvature)"
                                         : "refined map kept")
       << "\n";
+  if (r.extrinsic_seed_energy > 0)
+    s << "  extrinsic refinement: " << (r.extrinsic_rejected ? "map kept" : std::to_string(r.extrinsic_changed) + " images changed")
+      << " (criterion " << fixed(r.extrinsic_seed_energy, 4) << " -> " << fixed(r.extrinsic_energy, 4) << ")\n";
   const auto& t = r.timings;
   s << "time (s): geodesic setup " << fixed(t.geodesic_setup) << ", sampling " << fixed(t.sampling) << ", MDS+align "
     << fixed(t.embedding) << ", assignment " << fixed(t.assignment) << ", verification "
     << fixed(t.verification) << ", refinement " << fixed(t.refinement)
     << ", dense " << fixed(t.dense) << ", spectral refinement " << fixed(t.spectral_refinement)
-    << ", flip-free choice " << fixed(t.flip_free) << ", proxy " << fixed(t.proxy) << ", total "
+     << ", flip-free choice " << fixed(t.flip_free) << ", extrinsic refinement " << fixed(t.extrinsic) << ", proxy " << fixed(t.proxy) << ", total "
     << fixed(t.total);
   if (r.src_proxy_vertices > 0 || r.dst_proxy_vertices > 0)
     s << "\nmatched through proxies of " << r.src_proxy_vertices << " (source) and " << r.dst_proxy_vertices

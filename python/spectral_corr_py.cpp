@@ -97,6 +97,7 @@ const NumberOption<int> int_options[] = {
     {"polish_start", [](O& o) -> int& { return o.polish.initial_size; }, 1, 1000},
     {"polish_step", [](O& o) -> int& { return o.polish.step; }, 1, 1000},
     {"polish_global", [](O& o) -> int& { return o.polish.global_search_size; }, 0, 1000},
+    {"extrinsic", [](O& o) -> int& { return o.extrinsic.iterations; }, 0, 100},
     {"verify", [](O& o) -> int& { return o.verification.max_candidates; }, 0, 20},
     {"verify_size", [](O& o) -> int& { return o.verification.screening.final_size; }, 2, 1000},
     {"verify_residual_size", [](O& o) -> int& { return o.verification.residual_size; }, 0, 1000},
@@ -354,6 +355,7 @@ nb::dict result_dict(sc::MatchResult& r, const sc::PipelineOptions& o, std::vect
   timings["dense"] = t.dense;
   timings["spectral_refinement"] = t.spectral_refinement;
   timings["flip_free"] = t.flip_free;
+  timings["extrinsic"] = t.extrinsic;
   timings["proxy"] = t.proxy;
   timings["total"] = t.total;
   d["timings"] = timings;

@@ -64,6 +64,11 @@ std::string describe_options(const PipelineOptions& o) {
          " polish=" + std::to_string(o.polish.initial_size) + ":" + std::to_string(o.polish.step) + ":" +
          std::to_string(o.polish.final_size) + "/" + std::to_string(o.polish.fit_vertices) + "/" +
          num(o.polish.approximation) + "/" + std::to_string(o.polish.global_search_size) +
+         (o.extrinsic.iterations > 0
+              ? " extrinsic=" + std::to_string(o.extrinsic.iterations) + ":" + std::to_string(o.extrinsic.rigidity_steps) +
+                    ":" + num(o.extrinsic.initial_data_weight) + ":" + num(o.extrinsic.final_data_weight) + ":" +
+                    num(o.extrinsic.normal_weight) + ":" + num(o.extrinsic.min_edge_weight)
+              : " extrinsic=0") +
          " flip_free=" + flag(o.flip_free.enabled) + ":" + std::to_string(o.flip_free.descriptors.size) + ":" +
          std::to_string(o.flip_free.descriptors.descriptors.basis_size) + ":" + num(o.flip_free.margin) + ":" +
          std::to_string(o.flip_free.refinement_step) + "/" + std::to_string(o.flip_free.screening_global_size) + "/" +

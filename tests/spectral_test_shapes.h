@@ -1,6 +1,7 @@
 #pragma once
-// Shared by the spectral-stage tests (zoomout, descriptor functional map, map choice): a basis
-// over a whole mesh, a mirror-symmetric creature with its mirror map, and map errors.
+// Shared by the map-refinement tests (zoomout, extrinsic refinement, descriptor functional map,
+// map choice): a basis over a whole mesh, a mirror-symmetric creature with its mirror map, noisy
+// maps and map errors.
 #include <spectral_corr/laplace_basis.h>
 #include <spectral_corr/mesh_checks.h>
 #include <spectral_corr/procedural_meshes.h>
@@ -8,7 +9,11 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
+#include <utility>
+#include <vector>
 
 namespace sc_test {
 
@@ -97,6 +102,21 @@ inline spectral_corr::VertexMap half_turned(const spectral_corr::Mesh& m) {
     turned(v) = static_cast<int>(nearest);
   }
   return turned;
+}
+
+/// The identity with every vertex moved to a random vertex among its \p nearest (Euclidean) in
+/// \p dst: a noisy map that still has the right global layout.
+inline spectral_corr::VertexMap perturbed_identity(const spectral_corr::Mesh& dst, int nearest, unsigned seed) {
+  std::mt19937 rng(seed);
+  spectral_corr::VertexMap map(dst.num_vertices());
+  std::vector<std::pair<double, int>> by_distance(dst.num_vertices());
+  for (Eigen::Index v = 0; v < dst.num_vertices(); ++v) {
+    for (Eigen::Index w = 0; w < dst.num_vertices(); ++w)
+      by_distance[w] = {(dst.V.row(w) - dst.V.row(v)).squaredNorm(), static_cast<int>(w)};
+    std::partial_sort(by_distance.begin(), by_distance.begin() + nearest, by_distance.end());
+    map(v) = by_distance[std::uniform_int_distribution<int>(0, nearest - 1)(rng)].second;
+  }
+  return map;
 }
 
 }  // namespace sc_test

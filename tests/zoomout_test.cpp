@@ -18,20 +18,6 @@ using namespace spectral_corr;
 using namespace sc_test;  // the shared shapes and errors (spectral_test_shapes.h)
 
 namespace {
-/// The identity with every vertex moved to a random vertex among its nearest (Euclidean) in dst:
-/// a noisy map that still has the right global layout.
-VertexMap perturbed_identity(const Mesh& dst, int nearest, unsigned seed) {
-  std::mt19937 rng(seed);
-  VertexMap map(dst.num_vertices());
-  std::vector<std::pair<double, int>> by_distance(dst.num_vertices());
-  for (Eigen::Index v = 0; v < dst.num_vertices(); ++v) {
-    for (Eigen::Index w = 0; w < dst.num_vertices(); ++w)
-      by_distance[w] = {(dst.V.row(w) - dst.V.row(v)).squaredNorm(), static_cast<int>(w)};
-    std::partial_sort(by_distance.begin(), by_distance.begin() + nearest, by_distance.end());
-    map(v) = by_distance[std::uniform_int_distribution<int>(0, nearest - 1)(rng)].second;
-  }
-  return map;
-}
 
 /// An articulated shape in two poses (the same vertices: the truth is the identity), their
 /// 40-function bases and a perturbed identity as the seed.

@@ -26,6 +26,7 @@
 #include <spectral_corr/mesh_checks.h>
 #include <spectral_corr/prepared_shape.h>
 #include <spectral_corr/proxy.h>
+#include <spectral_corr/extrinsic_refinement.h>
 #include <spectral_corr/reassignment.h>
 #include <spectral_corr/refinement.h>
 #include <spectral_corr/sampling.h>
@@ -111,6 +112,12 @@ struct PipelineOptions {
   /// TOSCA 5k 0.0136 / 0.0132 instead of 0.0144 and FAUST nothing, for 1.13x / 1.45x the time
   /// of a pair (bench/results/polish_size_2026-12-21.md).
   ZoomOutOptions polish = polish_defaults();
+  /// Last of all, the map refined in space: the source deformed as rigidly as possible towards
+  /// its images, each vertex then matched to the nearest target vertex (extrinsic_refinement.h;
+  /// iterations 0 = off): each image moved to where the source's neighbours agree it should be,
+  /// on the side its normal faces (bench/results/extrinsic_2026-12-21.md). Kept unless its own
+  /// criterion is worse than the seed's.
+  ExtrinsicRefinementOptions extrinsic;
   /// Meshes above proxy.max_vertices are matched through a decimated proxy, the map lifted back
   /// (proxy.h; prepare_shape() and match(), not the *_with() functions over a caller's solver).
   ProxyOptions proxy;
@@ -138,6 +145,7 @@ inline PipelineOptions paper_options(PipelineOptions base = {}) {
   base.zoomout.final_size = 0;
   base.flip_free.enabled = false;
   base.verification.max_candidates = 0;
+  base.extrinsic.iterations = 0;
   return base;
 }
 
@@ -149,11 +157,11 @@ std::string describe_options(const PipelineOptions& options);
 /// verification: the dense verification of the best solutions (verification.h); flip_free: the
 /// descriptor candidate and curvature fields, computed in the background from the start of the
 /// pair's work on two or more threads (so they overlap the assignment, the verification and the
-/// refinements), plus the choice; proxy: decimating the larger of the two meshes, plus the lift).
+/// refinements), plus the choice; extrinsic: the extrinsic refinement (extrinsic_refinement.h); proxy: decimating the larger of the two meshes, plus the lift).
 /// With background work the stages do not add up to the total.
 struct StageTimings {
   double geodesic_setup = 0, sampling = 0, embedding = 0, assignment = 0, verification = 0, refinement = 0,
-         dense = 0, spectral_refinement = 0, flip_free = 0, proxy = 0, total = 0;
+         dense = 0, spectral_refinement = 0, flip_free = 0, extrinsic = 0, proxy = 0, total = 0;
 };
 
 /// What was tried for one hypothesis, and the final solution it led to.
@@ -188,6 +196,12 @@ struct MatchResult {
   bool descriptor_map_vetoed_by_curvature = false;  ///< its lower residual lost to its curvature error
   /// curvature_error of the refined map and of the descriptor candidate (empty when not computed)
   std::vector<double> flip_free_curvature_errors;
+  /// The extrinsic refinement (extrinsic_refinement.h; not run: all zero and false): its
+  /// criterion for the map it was given and for its refined map, whether it kept the map it was
+  /// given (rejected), and how many source vertices changed their image.
+  double extrinsic_seed_energy = 0, extrinsic_energy = 0;
+  bool extrinsic_rejected = false;
+  int extrinsic_changed = 0;
   /// The solutions the dense verification judged (verification.h), the selection's choice first;
   /// empty when it did not run (off, or no other solution was nearly as consistent).
   struct VerifiedSolution {
@@ -633,6 +647,19 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
       if (!polished.rejected) out.map = std::move(polished.map);
       out.timings.spectral_refinement += seconds_since(t0);
     }
+  }
+  // 9c. Last, the map refined in space (extrinsic_refinement.h), on the meshes that were matched.
+  if (o.extrinsic.iterations > 0) {
+    t0 = clock::now();
+    say("extrinsic refinement (as-rigid-as-possible deformation)");
+    ExtrinsicRefinementResult refined =
+        extrinsic_refinement(src.mesh, src.components.mask, dst.mesh, dst.components.mask, out.map, o.extrinsic, threads);
+    out.extrinsic_seed_energy = refined.seed_energy;
+    out.extrinsic_energy = refined.energy;
+    out.extrinsic_rejected = refined.rejected;
+    out.extrinsic_changed = refined.changed;
+    out.map = std::move(refined.map);
+    out.timings.extrinsic = seconds_since(t0);
   }
   // 10. A map of proxies: lifted to the given meshes (proxy.h).
   if (!src.proxy.empty() || !dst.proxy.empty()) {

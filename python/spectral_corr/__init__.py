@@ -58,7 +58,7 @@ class MatchResult:
     ``base_src``, ``base_dst``: the matched base vertex pairs (vertex ids; #B each), ``base_score``
     their eigenvector entries (``base_pairs`` gives them as one #B by 2 array).
     ``timings``: seconds per stage (geodesic_setup, sampling, embedding, assignment, verification, refinement,
-    dense, spectral_refinement, flip_free, proxy, total). ``warnings``: what the CLI would print as warnings. ``hypotheses``: one dict per
+    dense, spectral_refinement, flip_free, extrinsic, proxy, total). ``warnings``: what the CLI would print as warnings. ``hypotheses``: one dict per
     hypothesis tried (chamfer, mirror, scores, ...), ``chosen_hypothesis`` the index of the one used.
     ``options``: the options line the CLI writes into the map header.
     """
@@ -173,7 +173,7 @@ def match(*meshes, progress=None, **options) -> MatchResult:
     radius, k, c, relative_tolerance, area_scale, neighbourhood, geodesics ("heat",
     "heat-direct", "exact", "fast-heat"), hypotheses, reassign, orient_rounds, improve_hypotheses,
     symmetry_maps, opposite_rounds, self_alignments, improve_compositions, refine, refine_neighbours, refine_unweighted, zoomout,
-    zoomout_start, zoomout_step, zoomout_global, polish, polish_start, polish_step, polish_global, verify, verify_size, verify_residual_size, verify_twin_separation,
+    zoomout_start, zoomout_step, zoomout_global, polish, polish_start, polish_step, polish_global, extrinsic, verify, verify_size, verify_residual_size, verify_twin_separation,
     verify_twin_margin, verify_twin_curvature (bool), verify_joint (bool), verify_joint_margin,
     verify_margin, flip_free (bool),
     flip_free_size, flip_free_margin, flip_free_curvature, flip_free_veto (bool),

@@ -31,7 +31,7 @@ def test_rigid_copy_maps_to_itself(small_pair):
     assert np.array_equal(r.base_pairs[:, 0], r.base_src)
     assert np.all(np.diff(r.base_score) <= 0)  # best pairs first
     assert set(r.timings) == {"geodesic_setup", "sampling", "embedding", "assignment", "verification", "refinement",
-                              "dense", "spectral_refinement", "flip_free", "proxy", "total"}
+                              "dense", "spectral_refinement", "flip_free", "extrinsic", "proxy", "total"}
     assert r.timings["proxy"] == 0  # 642 vertices: matched directly
     assert r.timings["total"] >= r.timings["assignment"] >= 0
     assert r.warnings == []
@@ -95,7 +95,8 @@ def test_progress_callable_sees_each_stage(small_pair):
     lines = []
     spectral_corr.match(V, F, W, G, progress=lines.append, **FAST)
     assert lines[0].startswith("building geodesic solvers")
-    assert "dense map" in lines[-4] and "ZoomOut" in lines[-3] and "flip-free" in lines[-2] and "polish" in lines[-1]
+    assert "dense map" in lines[-5] and "ZoomOut" in lines[-4] and "flip-free" in lines[-3] and "polish" in lines[-2]
+    assert "extrinsic" in lines[-1]
     assert any("sampling" in s for s in lines)
 
 

@@ -1,0 +1,122 @@
+// The extrinsic refinement (extrinsic_refinement.h) on procedural shapes with a known answer:
+// a mesh and a rigidly moved copy, an articulated shape in two poses seeded with a noisy map, the
+// true map of an articulated tube (a fixed point), the parts of a map it must not touch and its
+// errors.
+#include <spectral_corr/extrinsic_refinement.h>
+#include <spectral_corr/procedural_meshes.h>
+
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "spectral_test_shapes.h"
+
+using namespace spectral_corr;
+using namespace sc_test;
+
+namespace {
+
+Eigen::VectorXi all_vertices(const Mesh& m) { return Eigen::VectorXi::Ones(m.num_vertices()); }
+
+double fraction_exact(const VertexMap& map) {
+  int exact = 0;
+  for (Eigen::Index v = 0; v < map.size(); ++v) exact += map(v) == v;
+  return double(exact) / double(map.size());
+}
+}  // namespace
+
+TEST_CASE("extrinsic_refinement: a noisy map of a rigidly moved copy becomes the identity") {
+  const Mesh src = procedural::lobed_blob(3);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(1.1, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  // moved and scaled: both shapes are measured in units of their own sqrt(area)
+  Mesh dst = procedural::rigidly_moved(src, R, Eigen::Vector3d(5, -2, 1));
+  dst.V *= 3.0;
+  const VertexMap seed = perturbed_identity(dst, 8, 1);
+  REQUIRE(fraction_exact(seed) < 0.3);
+  const ExtrinsicRefinementResult r = extrinsic_refinement(src, all_vertices(src), dst, all_vertices(dst), seed, {}, 2);
+  INFO("exact " << fraction_exact(seed) << " -> " << fraction_exact(r.map) << ", criterion " << r.seed_energy
+                << " -> " << r.energy);
+  CHECK_FALSE(r.rejected);
+  CHECK(r.energy < r.seed_energy);
+  CHECK(fraction_exact(r.map) > 0.99);
+  CHECK(r.changed > 0);
+  // the result does not depend on the thread count
+  CHECK(extrinsic_refinement(src, all_vertices(src), dst, all_vertices(dst), seed, {}, 1).map == r.map);
+}
+
+TEST_CASE("extrinsic_refinement: a target whose faces wind the other way is matched as well") {
+  // inward normals on one mesh: the normal term must not send images to the far side of thin parts
+  const Mesh src = procedural::articulated_blob(3, 0.0, 0.0);
+  Mesh dst = procedural::articulated_blob(3, 0.7, -0.5);
+  const VertexMap seed = perturbed_identity(dst, 12, 3);
+  const ExtrinsicRefinementResult same = extrinsic_refinement(src, all_vertices(src), dst, all_vertices(dst), seed);
+  dst.F.col(1).swap(dst.F.col(2));
+  const ExtrinsicRefinementResult reversed = extrinsic_refinement(src, all_vertices(src), dst, all_vertices(dst), seed);
+  CHECK(reversed.map == same.map);
+}
+
+TEST_CASE("extrinsic_refinement: a noisy map of an articulated shape in two poses gets closer to the truth") {
+  const Mesh src = procedural::articulated_blob(3, 0.0, 0.0), dst = procedural::articulated_blob(3, 0.7, -0.5);
+  const VertexMap seed = perturbed_identity(dst, 12, 3);
+  const ExtrinsicRefinementResult r = extrinsic_refinement(src, all_vertices(src), dst, all_vertices(dst), seed);
+  const double before = mean_error(dst, seed), after = mean_error(dst, r.map);
+  INFO("mean error " << before << " -> " << after << ", exact " << fraction_exact(r.map));
+  CHECK_FALSE(r.rejected);
+  CHECK(after < 0.3 * before);
+  CHECK(fraction_exact(r.map) > 0.8);
+}
+
+TEST_CASE("extrinsic_refinement: the true map of an articulated tube in two poses stays the truth") {
+  // a fixed point: the deformation fits the true images almost exactly, and their nearest
+  // target vertices are the images themselves
+  const Mesh src = procedural::articulated_tube(40, 16, 0.0, 0.0);
+  const Mesh dst = procedural::articulated_tube(40, 16, 0.6, -0.5);
+  const VertexMap truth = identity(src.num_vertices());
+  const ExtrinsicRefinementResult r = extrinsic_refinement(src, all_vertices(src), dst, all_vertices(dst), truth);
+  INFO("exact " << fraction_exact(r.map) << ", mean error " << mean_error(dst, r.map) << ", criterion "
+                << r.seed_energy << " -> " << r.energy << (r.rejected ? " (rejected)" : ""));
+  CHECK(fraction_exact(r.map) > 0.98);
+  CHECK(mean_error(dst, r.map) < 0.002);
+}
+
+TEST_CASE("extrinsic_refinement: vertices outside the mask, unmatched vertices and zero iterations keep their images") {
+  const Mesh src = procedural::articulated_blob(2, 0.0, 0.0), dst = procedural::articulated_blob(2, 0.5, 0.3);
+  VertexMap seed = perturbed_identity(dst, 6, 5);
+  seed(7) = -1;
+  Eigen::VectorXi mask = all_vertices(src);
+  SECTION("zero iterations") {
+    ExtrinsicRefinementOptions o;
+    o.iterations = 0;
+    const ExtrinsicRefinementResult r = extrinsic_refinement(src, mask, dst, all_vertices(dst), seed, o);
+    CHECK(r.map == seed);
+    CHECK(r.changed == 0);
+  }
+  SECTION("an unmatched vertex stays unmatched; the others are refined") {
+    const ExtrinsicRefinementResult r = extrinsic_refinement(src, mask, dst, all_vertices(dst), seed);
+    CHECK(r.map(7) == -1);
+    CHECK(r.changed > 0);
+    CHECK(mean_error(dst, r.map.cwiseMax(0)) < mean_error(dst, seed.cwiseMax(0)));
+  }
+  SECTION("images only among the target's masked vertices") {
+    Eigen::VectorXi dst_mask = all_vertices(dst);
+    const ExtrinsicRefinementResult r = extrinsic_refinement(src, mask, dst, dst_mask, seed);
+    CHECK((r.map.array() >= -1).all());
+    CHECK((r.map.array() < dst.num_vertices()).all());
+  }
+}
+
+TEST_CASE("extrinsic_refinement: bad input is an error that says what is wrong") {
+  const Mesh src = procedural::articulated_blob(2, 0.0, 0.0), dst = procedural::articulated_blob(2, 0.5, 0.3);
+  const VertexMap seed = identity(src.num_vertices());
+  CHECK_THROWS_WITH(extrinsic_refinement(src, all_vertices(src), dst, all_vertices(dst), seed.head(10)),
+                    Catch::Contains("10 entries for a source of"));
+  VertexMap out_of_range = seed;
+  out_of_range(3) = static_cast<int>(dst.num_vertices());
+  CHECK_THROWS_WITH(extrinsic_refinement(src, all_vertices(src), dst, all_vertices(dst), out_of_range),
+                    Catch::Contains("source vertex 3 maps to"));
+  CHECK_THROWS_WITH(extrinsic_refinement(src, all_vertices(src).head(5), dst, all_vertices(dst), seed),
+                    Catch::Contains("mask"));
+  ExtrinsicRefinementOptions o;
+  o.final_data_weight = 0;
+  CHECK_THROWS_AS(extrinsic_refinement(src, all_vertices(src), dst, all_vertices(dst), seed, o), InvalidInputError);
+}
