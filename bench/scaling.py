@@ -21,7 +21,7 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.environ.get("SC_SHARED_DATA", os.path.join(HERE, "..", "..", "shared", "data"))
-STAGES = ["sampling", "assignment", "verification", "refinement", "dense", "spectral refinement", "flip-free choice", "proxy", "total"]
+STAGES = ["sampling", "assignment", "verification", "refinement", "dense", "spectral refinement", "flip-free choice", "extrinsic refinement", "proxy", "total"]
 
 
 def read_off_gz(path):

@@ -22,7 +22,7 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.environ.get("SC_SHARED_DATA", os.path.join(HERE, "..", "..", "shared", "data"))
-STAGES = ["geodesic setup", "sampling", "MDS+align", "assignment", "verification", "refinement", "dense", "spectral refinement", "flip-free choice", "proxy", "total"]
+STAGES = ["geodesic setup", "sampling", "MDS+align", "assignment", "verification", "refinement", "dense", "spectral refinement", "flip-free choice", "extrinsic refinement", "proxy", "total"]
 DEFAULT_PAIRS = ["tosca_r5k:cat0:cat1", "tosca_r5k:michael0:michael1", "tosca_r5k:horse0:horse5"]
 
 
