@@ -120,3 +120,52 @@ TEST_CASE("extrinsic_refinement: bad input is an error that says what is wrong")
   o.final_data_weight = 0;
   CHECK_THROWS_AS(extrinsic_refinement(src, all_vertices(src), dst, all_vertices(dst), seed, o), InvalidInputError);
 }
+
+TEST_CASE("extrinsic_refinement: the local step's rotation is the SVD's, also for reflections and flat or collapsed fans") {
+  // the rotation maximizing trace(R^T A), from an SVD as the stage computed it before
+  auto svd_rotation = [](const Eigen::Matrix3d& A) {
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d U = svd.matrixU();
+    if ((U * svd.matrixV().transpose()).determinant() < 0) U.col(2) *= -1;
+    return Eigen::Matrix3d(U * svd.matrixV().transpose());
+  };
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  auto random_matrix = [&] {
+    Eigen::Matrix3d A;
+    for (int i = 0; i < 9; ++i) A(i) = normal(rng);
+    return A;
+  };
+  auto check_rotation = [](const Eigen::Matrix3d& R) {
+    CHECK((R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff() < 1e-12);
+    CHECK(R.determinant() == Approx(1.0).margin(1e-12));
+  };
+  SECTION("full rank, either sign of the determinant, a flat fan (one singular value 1e-3 of the others)") {
+    int reflections = 0;
+    for (int k = 0; k < 3000; ++k) {
+      Eigen::Matrix3d A = random_matrix();
+      if (k % 3 == 1) A.col(2) *= 1e-3;  // the edge fan of a flat region: rank 2 up to 1e-3
+      if (k % 3 == 2) A.row(1) *= 1e-2;
+      reflections += A.determinant() < 0;
+      const Eigen::Matrix3d R = detail::nearest_rotation(A), expected = svd_rotation(A);
+      check_rotation(R);
+      // the trace is what the local step maximizes: equal to rounding
+      CHECK((R.transpose() * A).trace() == Approx((expected.transpose() * A).trace()).epsilon(1e-12));
+      CHECK((R - expected).cwiseAbs().maxCoeff() < 1e-5);
+    }
+    CHECK(reflections > 1000);  // both signs were tested
+  }
+  SECTION("a rotated, stretched copy: the rotation itself") {
+    const Eigen::Matrix3d Q = Eigen::AngleAxisd(2.5, Eigen::Vector3d(1, -2, 0.5).normalized()).toRotationMatrix();
+    const Eigen::Matrix3d A = Q * Eigen::Vector3d(3, 1, 0.2).asDiagonal();
+    CHECK((detail::nearest_rotation(A) - Q).cwiseAbs().maxCoeff() < 1e-12);
+  }
+  SECTION("a fan collapsed to a line or a point: still a rotation (the SVD decides)") {
+    const Eigen::Vector3d a = Eigen::Vector3d(1, 2, 3).normalized(), b = Eigen::Vector3d(0, 1, -1).normalized();
+    for (const Eigen::Matrix3d& A : {Eigen::Matrix3d(a * b.transpose()), Eigen::Matrix3d(Eigen::Matrix3d::Zero())}) {
+      const Eigen::Matrix3d R = detail::nearest_rotation(A);
+      check_rotation(R);
+      CHECK((R.transpose() * A).trace() == Approx((svd_rotation(A).transpose() * A).trace()).margin(1e-12));
+    }
+  }
+}

@@ -26,6 +26,7 @@
 #include <spectral_corr/types.h>
 
 #include <Eigen/Dense>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <Eigen/SparseCholesky>
 #include <cmath>
@@ -69,6 +70,42 @@ struct ExtrinsicRefinementResult {
 };
 
 namespace detail {
+
+/// \brief The rotation R that maximizes trace(R^T A): the rotation of A's polar decomposition,
+/// with the axis of the smallest singular value turned when det A < 0 (the local step of
+/// as-rigid-as-possible deformation).
+///
+/// From the two leading eigenvectors v1, v2 of A^T A (Eigen's closed-form 3 by 3 solver) and
+/// u_i = A v_i / |A v_i|: R = u1 v1^T + u2 v2^T + (u1 x u2)(v1 x v2)^T, a rotation by construction.
+/// Why not a JacobiSVD: one per vertex and step was half of this stage's time. This is about 3
+/// times cheaper (0.6 against 2 microseconds) and agrees with the SVD to 1e-5 or better
+/// (closer where the singular values are apart). Of the pipeline's maps of the 209 shared 5k
+/// pairs, 200 stayed the same and 9 changed in 2-5 of 5000 images (the same scores).
+/// When the second singular value is below 1e-4 of the first (an edge fan that lies on a line
+/// after the deformation, or on a point), the rotation is not well defined: the SVD decides.
+inline Eigen::Matrix3d nearest_rotation(const Eigen::Matrix3d& A) {
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  eigen.computeDirect(A.transpose() * A);
+  const Eigen::Vector3d& lambda = eigen.eigenvalues();  // increasing
+  if (lambda(2) > 0 && lambda(1) > 1e-8 * lambda(2)) {
+    const Eigen::Vector3d v1 = eigen.eigenvectors().col(2), v2 = eigen.eigenvectors().col(1);
+    // |A v1|^2 = lambda(2) > 0; u2 is made orthogonal to u1 against rounding
+    const Eigen::Vector3d u1 = (A * v1).normalized();
+    Eigen::Vector3d u2 = A * v2;
+    u2 -= u1.dot(u2) * u1;
+    if (u2.norm() > 1e-4 * std::sqrt(lambda(2))) {
+      u2.normalize();
+      return u1 * v1.transpose() + u2 * v2.transpose() + u1.cross(u2) * v1.cross(v2).transpose();
+    }
+  }
+  // A^T = U S V^T, R = V U^T. The SVD of A^T, not of A: where A's rank is below 2 the rotation
+  // is not unique, and this one is the choice the stage made before (same maps). Square: no QR
+  // preconditioning needed.
+  Eigen::JacobiSVD<Eigen::Matrix3d, Eigen::NoQRPreconditioner> svd(A.transpose(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d U = svd.matrixU();
+  if ((svd.matrixV() * U.transpose()).determinant() < 0) U.col(2) *= -1;  // a reflection: turn the smallest axis
+  return svd.matrixV() * U.transpose();
+}
 
 /// The deformation side of extrinsic_refinement: the source's rows, their clamped cotangent
 /// edge weights, masses and unit-area positions, and the local/global steps.
@@ -127,15 +164,7 @@ struct RigidDeformation {
         const Eigen::Vector3d here = deformed.row(r).transpose();
         for (int e = start[r]; e < start[r + 1]; ++e)
           S.noalias() += weighted_rest_edge[e] * (here - deformed.row(neighbour[e]).transpose()).transpose();
-        // square: no QR preconditioning needed
-        Eigen::JacobiSVD<Eigen::Matrix3d, Eigen::NoQRPreconditioner> svd(S, Eigen::ComputeFullU | Eigen::ComputeFullV);
-        Eigen::Matrix3d rotation = svd.matrixV() * svd.matrixU().transpose();
-        if (rotation.determinant() < 0) {  // a reflection: flip the axis of the smallest singular value
-          Eigen::Matrix3d U = svd.matrixU();
-          U.col(2) *= -1;
-          rotation = svd.matrixV() * U.transpose();
-        }
-        R[r] = rotation;
+        R[r] = nearest_rotation(S.transpose());
       }
     });
     return R;
