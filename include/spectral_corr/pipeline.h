@@ -5,8 +5,10 @@
 /// spectral_solve.h) → improve by reassignment, then by orientation (reassignment.h) → compose
 /// with the source's symmetries (symmetry.h) → choose (selection.h) → refine the anchors
 /// (refinement.h) → dense map (dense_map.h) → spectral refinement (zoomout.h) → flip-free choice
-/// (map_choice.h) → lift to the given meshes when they were matched through proxies (proxy.h;
-/// prepare_shape() decimates meshes above PipelineOptions::proxy.max_vertices).
+/// (map_choice.h) → polish (a second ZoomOut) → extrinsic refinement (extrinsic_refinement.h) →
+/// lift to the given meshes when they were matched through proxies (proxy.h; prepare_shape()
+/// decimates meshes above PipelineOptions::proxy.max_vertices). The dense verification
+/// (verification.h) judges the best solutions before the anchors are refined.
 ///
 /// Each shape's own work (solver, sampling, MDS, normals: prepared_shape.h) is split from the work
 /// on the pair: `prepare_shape()` once per shape, then `match_prepared()` for every pair it is in
@@ -402,60 +404,90 @@ inline FlipFreeInputs flip_free_inputs_of(const std::shared_future<FunctionalMap
   return in;
 }
 
-/// match_prepared_with(), calling \p release_rows once the samplings' rows are no longer read.
-template <class Solver, class ReleaseRows>
-MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
-                                const PipelineOptions& o, ReleaseRows&& release_rows) {
-  using clock = std::chrono::steady_clock;
-  const auto t_start = clock::now();
-  MatchResult out;
-  auto say = [&](const std::string& s) {
-    if (o.progress) o.progress(s);
-  };
-  const double src_unit = src.unit;
-  const int threads = resolve_threads(o.threads);
+/// Tells the caller's progress callback, if any, which step starts.
+inline void report_progress(const PipelineOptions& o, const std::string& step) {
+  if (o.progress) o.progress(step);
+}
 
-  // 1. Even sampling on both shapes: done per shape (prepare_shape); here its counts and warnings.
-  report_samplings(src, dst, o, out);
-  const Sampling &S = src.sampling, &T = dst.sampling;
+/// \brief The pair's work that needs only the two bases (the functional-map energy, the curvature
+/// fields, the flip-free step's descriptor candidate), started before the assignment.
+///
+/// None of it needs the assignment or the dense map, so on two or more threads it runs in the
+/// background (std::launch::async): it fills the cores the assignment leaves idle (it improves 3
+/// solutions at a time on 2 threads) and overlaps the verification's and the anchor refinement's
+/// work. On one thread each runs where it is first needed (std::launch::deferred). The results
+/// do not depend on the policy. Each future holds references to \p src, \p dst and \p o, which
+/// must outlive it.
+struct BackgroundInputs {
+  bool spectral = false;         ///< both shapes have bases and the spectral stages are on
+  bool verify = false;           ///< the dense verification runs (verification.h)
+  bool curvature_judge = false;  ///< the verification judges by the curvature fields too
+  std::shared_future<FunctionalMapEnergy> energy;  ///< verification and flip-free step
+  std::shared_future<CurvatureFields> curvature;   ///< flip-free curvature rule, verification judge
+  std::future<FlipFreeInputs> flip_free;           ///< the descriptor candidate, with the curvature
+};
 
-  // The functional-map energy of the two bases (verification and flip-free step), the flip-free
-  // step's descriptor candidate and the curvature fields need neither the assignment nor the dense
-  // map, so on two or more threads they run in the background from here: they fill the cores the
-  // assignment leaves idle (it improves 3 solutions at a time on 2 threads) and overlap the
-  // verification's and the anchor refinement's work. On one thread each runs where it is first
-  // needed (std::launch::deferred), as before. The results do not depend on the policy.
-  const bool spectral = o.zoomout.final_size > 0 && !src.basis.vertices.empty() && !dst.basis.vertices.empty();
-  const int threads_each = std::max(1, threads / 2);
+template <class Solver>
+BackgroundInputs start_background_inputs(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                                         const PipelineOptions& o, int threads) {
+  BackgroundInputs bg;
+  bg.spectral = o.zoomout.final_size > 0 && !src.basis.vertices.empty() && !dst.basis.vertices.empty();
+  if (!bg.spectral) return bg;
   const std::launch policy = threads > 1 ? std::launch::async : std::launch::deferred;
-  std::shared_future<FunctionalMapEnergy> energy;
-  if (spectral && (o.flip_free.enabled || o.verification.max_candidates > 1))
-    energy = std::async(policy, [&] {
-               return functional_map_energy(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.descriptors);
-             }).share();
-  // the smoothed mean curvature of both shapes (map_choice.h): the flip-free step's curvature
-  // rule and the verification's judge of twins
-  const bool verify = spectral && o.verification.max_candidates > 1;
-  const bool curvature_judge = verify && (o.verification.joint || (o.verification.twin_curvature &&
-                                                                  o.verification.residual_size > 0 &&
-                                                                  o.verification.twin_separation > 0));
-  std::shared_future<CurvatureFields> curvature;
-  if (spectral && ((o.flip_free.enabled && o.flip_free.curvature_margin > 0) || curvature_judge))
-    curvature = std::async(policy, [&] {
-                  return curvature_fields(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.curvature);
+  if (o.flip_free.enabled || o.verification.max_candidates > 1)
+    bg.energy = std::async(policy, [&src, &dst, &o] {
+                  return functional_map_energy(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.descriptors);
                 }).share();
-  std::future<FlipFreeInputs> flip_free_inputs;
-  if (spectral && o.flip_free.enabled)
-    flip_free_inputs = std::async(policy, [&, energy, curvature] {
-      return flip_free_inputs_of(energy, curvature, src.mesh, src.basis, dst.basis, o,
-                                 threads > 1 ? threads_each : threads);
+  bg.verify = o.verification.max_candidates > 1;
+  bg.curvature_judge = bg.verify && (o.verification.joint ||
+                                     (o.verification.twin_curvature && o.verification.residual_size > 0 &&
+                                      o.verification.twin_separation > 0));
+  if ((o.flip_free.enabled && o.flip_free.curvature_margin > 0) || bg.curvature_judge)
+    bg.curvature = std::async(policy, [&src, &dst, &o] {
+                     return curvature_fields(src.mesh, src.basis, dst.mesh, dst.basis, o.flip_free.curvature);
+                   }).share();
+  if (o.flip_free.enabled) {
+    const int flip_free_threads = threads > 1 ? std::max(1, threads / 2) : threads;
+    bg.flip_free = std::async(policy, [&src, &dst, &o, energy = bg.energy, curvature = bg.curvature,
+                                       flip_free_threads] {
+      return flip_free_inputs_of(energy, curvature, src.mesh, src.basis, dst.basis, o, flip_free_threads);
     });
+  }
+  return bg;
+}
+
+/// The assignment's outcome (steps 2-5): every solution, in the order of MatchResult::hypotheses.
+struct AssignmentStage {
+  BaseEmbedding embedding;                  ///< the MDS embeddings and their alignment (embedding.h)
+  std::vector<SpectralSolution> solutions;  ///< one per hypothesis
+  std::vector<size_t> twins;  ///< each composed-from solution composed with the most consistent self-map
+  size_t chosen = 0;          ///< the selection's choice (selection.h)
+};
+
+/// The solution scores of the hypotheses so far.
+inline std::vector<SolutionScore> hypothesis_scores(const MatchResult& out) {
+  std::vector<SolutionScore> s;
+  for (const HypothesisReport& h : out.hypotheses) s.push_back(h.score);
+  return s;
+}
+
+/// \brief Steps 2-5: align the MDS embeddings, solve each alignment hypothesis and improve it,
+/// clean the most consistent solution towards the other orientation, compose both with the
+/// source's self-maps, and choose. Appends a report per solution to out.hypotheses; fills the
+/// embedding and assignment timings.
+template <class Solver>
+AssignmentStage assign_base_vertices(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                                     const PipelineOptions& o, int threads, MatchResult& out) {
+  using clock = std::chrono::steady_clock;
+  const double src_unit = src.unit;
+  const Sampling &S = src.sampling, &T = dst.sampling;
+  AssignmentStage a;
 
   // 2. MDS embeddings of the base-to-base distances (per shape) and their alignment hypotheses.
   auto t0 = clock::now();
-  say("alignment of the MDS embeddings");
-  const BaseEmbedding E =
-      align_base_embeddings(src.embedding, dst.embedding, src_unit, dst.unit, o.alignment, o.geodesic_scale);
+  report_progress(o, "alignment of the MDS embeddings");
+  a.embedding = align_base_embeddings(src.embedding, dst.embedding, src_unit, dst.unit, o.alignment, o.geodesic_scale);
+  const BaseEmbedding& E = a.embedding;
   out.timings.embedding = seconds_since(t0);
 
   // 3. Solve each alignment hypothesis, improve it by reassignment, then by orientation.
@@ -464,19 +496,13 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   const AffinityParameters params = resolve_affinity(o.affinity, 0.5 * (S.radius + T.radius * E.scale));
   const SampledShape src_shape{src.mesh, S.base_vertices, E.src_distances, src.normals};
   const SampledShape dst_shape{dst.mesh, T.base_vertices, E.dst_distances, dst.normals};
-  std::vector<SpectralSolution> solutions;
   auto solve_batch = [&](const std::vector<CandidateSet>& sets, std::vector<HypothesisReport> reports,
                          int improve_best) {
     solve_hypotheses(sets, std::move(reports), src_shape, dst_shape, params, o, src_unit, threads, improve_best,
-                     out, solutions);
-  };
-  auto scores = [&] {
-    std::vector<SolutionScore> s;
-    for (const auto& h : out.hypotheses) s.push_back(h.score);
-    return s;
+                     out, a.solutions);
   };
   const size_t num_h = std::min<size_t>(std::max(1, o.hypotheses), E.alignment.hypotheses.size());
-  say("spectral assignment of " + std::to_string(num_h) + " alignment hypotheses");
+  report_progress(o, "spectral assignment of " + std::to_string(num_h) + " alignment hypotheses");
   std::vector<CandidateSet> sets(num_h);
   std::vector<HypothesisReport> reports(num_h);
   for (size_t h = 0; h < num_h; ++h) {
@@ -488,7 +514,7 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   // are found while the hypotheses are solved and improved (whose last round keeps one core busy).
   std::future<std::vector<SelfMap>> self_maps_found;
   if (o.symmetry.max_self_maps > 0)
-    self_maps_found = std::async(policy, [&] {
+    self_maps_found = std::async(threads > 1 ? std::launch::async : std::launch::deferred, [&] {
       return source_self_maps(E.src.points, src_shape, src_unit, S.radius, params, o.alignment, o.candidates,
                               o.solve, o.symmetry, threads);
     });
@@ -496,13 +522,12 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
 
   // 4. The most consistent solution's twin of the other orientation (reassignment.h), then the
   // compositions of both with the source's self-maps (symmetry.h).
-  std::vector<BaseAssignment> composed_from{solutions[most_consistent(scores())].assignment};
-  std::vector<size_t> twins;  // each composed_from solution composed with the most consistent self-map
+  std::vector<BaseAssignment> composed_from{a.solutions[most_consistent(hypothesis_scores(out))].assignment};
   if (o.symmetry.opposite_rounds > 0) {
-    say("cleaning the most consistent solution towards the other orientation");
-    const size_t best = most_consistent(scores());
+    report_progress(o, "cleaning the most consistent solution towards the other orientation");
+    const size_t best = most_consistent(hypothesis_scores(out));
     const double opposite = out.hypotheses[best].score.orientation >= 0 ? -1.0 : 1.0;
-    ImprovedSolution twin = clean_towards_orientation(solutions[best], src_shape, dst_shape, params, o.candidates,
+    ImprovedSolution twin = clean_towards_orientation(a.solutions[best], src_shape, dst_shape, params, o.candidates,
                                                       o.solve, o.reassignment, opposite, o.symmetry.opposite_rounds,
                                                       src_unit);
     HypothesisReport report;
@@ -513,17 +538,17 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
     report.score = twin.solution.score;
     out.hypotheses.push_back(report);
     composed_from.push_back(twin.solution.assignment);
-    solutions.push_back(std::move(twin.solution));
+    a.solutions.push_back(std::move(twin.solution));
   }
   if (o.symmetry.max_self_maps > 0) {
-    say("symmetry test: composing with the source's intrinsic self-maps");
+    report_progress(o, "symmetry test: composing with the source's intrinsic self-maps");
     const std::vector<SelfMap> self_maps = self_maps_found.get();
     sets.clear();
     reports.clear();
     for (const BaseAssignment& phi : composed_from) {
       std::vector<ComposedCandidates> compositions =
           composed_candidates(phi, self_maps, E.dst_distances, out.num_src_samples, o.candidates.k, o.symmetry);
-      if (!compositions.empty()) twins.push_back(solutions.size() + sets.size());  // with the best self-map
+      if (!compositions.empty()) a.twins.push_back(a.solutions.size() + sets.size());  // with the best self-map
       for (ComposedCandidates& c : compositions) {
         HypothesisReport report;
         report.chamfer = std::numeric_limits<double>::quiet_NaN();  // not from an alignment
@@ -537,22 +562,33 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   }
 
   // 5. Choose among all solutions (selection.h).
-  const Selection choice = choose_solution(scores(), o.selection);
+  const Selection choice = choose_solution(hypothesis_scores(out), o.selection);
   if (choice.possibly_flipped)
     out.warnings.push_back("the most consistent solution reverses orientation and no orientation-preserving one "
                            "is close: the map may be left/right flipped");
-  size_t chosen = choice.chosen;
+  a.chosen = choice.chosen;
   out.timings.assignment = seconds_since(t0);
+  return a;
+}
 
-  // 5b. Dense verification of the solutions nearly as consistent as the chosen one
-  // (verification.h), by the criterion of the flip-free step, whose energy it shares.
-  t0 = clock::now();
+/// \brief Step 5b: the dense verification of the solutions nearly as consistent as the chosen
+/// one (verification.h), by the criterion of the flip-free step, whose energy it shares; with
+/// PipelineOptions::keep_hypothesis_maps also every solution's dense map (diagnostics). Returns
+/// the solution chosen; fills out.verified, the hypothesis maps, warnings and the timing.
+template <class Solver>
+size_t verify_solutions(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                        const AssignmentStage& a, const BackgroundInputs& bg, const PipelineOptions& o, int threads,
+                        MatchResult& out) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Sampling &S = src.sampling, &T = dst.sampling;
+  const BaseEmbedding& E = a.embedding;
+  size_t chosen = a.chosen;
   auto dense_seeds = [&](const std::vector<size_t>& which) {
     std::vector<VertexMap> seeds;
     for (size_t h : which) {
-      const BaseAssignment& a = solutions[h].assignment;
+      const BaseAssignment& s = a.solutions[h].assignment;
       const MatchedAnchors anchors =
-          matched_anchors(a.src, a.dst, S.base_vertices, S.distances, T.base_vertices, T.distances, E.scale);
+          matched_anchors(s.src, s.dst, S.base_vertices, S.distances, T.base_vertices, T.distances, E.scale);
       seeds.push_back(dense_map(anchors.src_rows, anchors.dst_rows, T.radius * E.scale, o.dense, threads));
     }
     return seeds;
@@ -561,22 +597,24 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   // are judged by the residual alone, and a warning says so.
   VerificationOptions verification = o.verification;
   const CurvatureFields* curvature_of_maps = nullptr;
-  if (curvature.valid() && (verify || o.keep_hypothesis_maps)) {
+  if (bg.curvature.valid() && (bg.verify || o.keep_hypothesis_maps)) {
     try {
-      curvature_of_maps = &curvature.get();
+      curvature_of_maps = &bg.curvature.get();
     } catch (const std::exception& e) {
-      if (curvature_judge) out.warnings.push_back(std::string("verification without its curvature judge: ") + e.what());
+      if (bg.curvature_judge)
+        out.warnings.push_back(std::string("verification without its curvature judge: ") + e.what());
     }
   }
   if (!curvature_of_maps) verification.twin_curvature = verification.joint = false;
-  if (verify) {
+  if (bg.verify) {
     std::vector<BaseAssignment> assignments;
-    for (const SpectralSolution& s : solutions) assignments.push_back(s.assignment);
-    const std::vector<size_t> verified = verification_candidates(scores(), assignments, chosen, o.verification, twins);
+    for (const SpectralSolution& s : a.solutions) assignments.push_back(s.assignment);
+    const std::vector<size_t> verified =
+        verification_candidates(hypothesis_scores(out), assignments, chosen, o.verification, a.twins);
     if (verified.size() > 1) {
-      say("verifying " + std::to_string(verified.size()) + " solutions densely");
+      report_progress(o, "verifying " + std::to_string(verified.size()) + " solutions densely");
       try {
-        const Verification v = verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(verified), verification,
+        const Verification v = verify_maps(bg.energy.get(), src.basis, dst.basis, dense_seeds(verified), verification,
                                            threads, dst.mesh.V, dst.unit, curvature_of_maps);
         for (size_t c = 0; c < verified.size(); ++c)
           out.verified.push_back({static_cast<int>(verified[c]), v.choice.scores[c]});
@@ -586,12 +624,12 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
       }
     }
   }
-  if (energy.valid() && o.keep_hypothesis_maps) {  // diagnostics; the choice above stands
-    say("screening every solution's dense map (diagnostics)");
-    std::vector<size_t> all(solutions.size());
+  if (bg.energy.valid() && o.keep_hypothesis_maps) {  // diagnostics; the choice above stands
+    report_progress(o, "screening every solution's dense map (diagnostics)");
+    std::vector<size_t> all(a.solutions.size());
     std::iota(all.begin(), all.end(), size_t(0));
     try {
-      Verification v = verify_maps(energy.get(), src.basis, dst.basis, dense_seeds(all), verification, threads,
+      Verification v = verify_maps(bg.energy.get(), src.basis, dst.basis, dense_seeds(all), verification, threads,
                                    dst.mesh.V, dst.unit, curvature_of_maps);
       out.hypothesis_maps = std::move(v.screened);
       out.hypothesis_map_scores = std::move(v.choice.scores);
@@ -601,82 +639,121 @@ MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const Bas
   }
   out.chosen_hypothesis = static_cast<int>(chosen);
   out.timings.verification = seconds_since(t0);
+  return chosen;
+}
 
-  // 6-7. Anchor refinement, then the dense map.
-  refine_and_extend(src, dst, solutions[chosen].assignment, E, o, threads, release_rows, out);
-
+/// \brief Steps 8-9b: the dense map out.map refined by ZoomOut, the flip-free choice between it
+/// and the descriptor candidate (map_choice.h), then the chosen map polished by a second ZoomOut.
+/// Consumes bg.flip_free. Fills out.map, the flip-free fields, warnings and the timings.
+template <class Solver>
+void refine_spectrally(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                       BackgroundInputs& bg, const PipelineOptions& o, int threads, MatchResult& out) {
+  using clock = std::chrono::steady_clock;
   // 8. Spectral refinement of the dense map (zoomout.h).
-  if (o.zoomout.final_size > 0) {
+  auto t0 = clock::now();
+  report_progress(o, "spectral refinement (ZoomOut)");
+  ZoomOutResult refined = spectral_refinement(src, dst, out.map, o, threads);
+  out.timings.spectral_refinement = seconds_since(t0);
+  if (refined.rejected)
+    out.warnings.push_back("spectral refinement rejected: its map fits a functional map worse (residual " +
+                           std::to_string(refined.residual) + ") than the dense map (" +
+                           std::to_string(refined.seed_residual) + "); the dense map is kept");
+  // 9. The flip-free choice between the refined map and the descriptor candidate (map_choice.h).
+  if (bg.flip_free.valid()) {
     t0 = clock::now();
-    if (o.progress) o.progress("spectral refinement (ZoomOut)");
-    ZoomOutResult refined = spectral_refinement(src, dst, out.map, o, threads);
-    out.timings.spectral_refinement = seconds_since(t0);
-    if (refined.rejected)
-      out.warnings.push_back("spectral refinement rejected: its map fits a functional map worse (residual " +
-                             std::to_string(refined.residual) + ") than the dense map (" +
-                             std::to_string(refined.seed_residual) + "); the dense map is kept");
-    // 9. The flip-free choice between the refined map and the descriptor candidate (map_choice.h).
-    if (flip_free_inputs.valid()) {
-      t0 = clock::now();
-      say("flip-free choice (descriptor functional map)");
-      FlipFreeInputs in = flip_free_inputs.get();
-      if (!in.curvature_error.empty()) out.warnings.push_back("flip-free curvature rule skipped: " + in.curvature_error);
-      try {
-        if (!in.candidate) throw SolverError(in.candidate_error);
-        // the candidate was computed before the dense map existed: its vertices outside the
-        // source basis take their images from it now
-        complete_outside_basis(*in.candidate, out.map);
-        FlipFreeResult c = choose_flip_free(energy.get(), src.basis, dst.basis, refined.map, std::move(*in.candidate),
-                                            o.flip_free, o.zoomout, threads, in.curvature ? &*in.curvature : nullptr);
-        out.descriptor_map_chosen = c.descriptor_map_chosen;
-        out.flip_free_curvature_errors = c.curvature_errors;
-        out.descriptor_map_chosen_by_curvature = c.chosen_by_curvature;
-        out.descriptor_map_vetoed_by_curvature = c.vetoed_by_curvature;
-        refined.map = std::move(c.map);
-      } catch (const std::exception& e) {  // an optional second opinion: the refined map stands
-        out.warnings.push_back(std::string("flip-free choice skipped: ") + e.what());
-      }
-      out.timings.flip_free = in.seconds + seconds_since(t0);
+    report_progress(o, "flip-free choice (descriptor functional map)");
+    FlipFreeInputs in = bg.flip_free.get();
+    if (!in.curvature_error.empty()) out.warnings.push_back("flip-free curvature rule skipped: " + in.curvature_error);
+    try {
+      if (!in.candidate) throw SolverError(in.candidate_error);
+      // the candidate was computed before the dense map existed: its vertices outside the
+      // source basis take their images from it now
+      complete_outside_basis(*in.candidate, out.map);
+      FlipFreeResult c = choose_flip_free(bg.energy.get(), src.basis, dst.basis, refined.map, std::move(*in.candidate),
+                                          o.flip_free, o.zoomout, threads, in.curvature ? &*in.curvature : nullptr);
+      out.descriptor_map_chosen = c.descriptor_map_chosen;
+      out.flip_free_curvature_errors = c.curvature_errors;
+      out.descriptor_map_chosen_by_curvature = c.chosen_by_curvature;
+      out.descriptor_map_vetoed_by_curvature = c.vetoed_by_curvature;
+      refined.map = std::move(c.map);
+    } catch (const std::exception& e) {  // an optional second opinion: the refined map stands
+      out.warnings.push_back(std::string("flip-free choice skipped: ") + e.what());
     }
-    out.map = std::move(refined.map);
-    // 9b. The chosen map polished by a second ZoomOut (its time counts as spectral refinement).
-    if (o.polish.final_size > 0) {
-      t0 = clock::now();
-      say("polishing the map (a second ZoomOut)");
-      ZoomOutResult polished = zoomout(src.basis, dst.basis, out.map, o.polish, threads);
-      if (!polished.rejected) out.map = std::move(polished.map);
-      out.timings.spectral_refinement += seconds_since(t0);
-    }
+    out.timings.flip_free = in.seconds + seconds_since(t0);
   }
-  // 9c. Last, the map refined in space (extrinsic_refinement.h), on the meshes that were matched.
-  if (o.extrinsic.iterations > 0) {
+  out.map = std::move(refined.map);
+  // 9b. The chosen map polished by a second ZoomOut (its time counts as spectral refinement).
+  if (o.polish.final_size > 0) {
     t0 = clock::now();
-    say("extrinsic refinement (as-rigid-as-possible deformation)");
-    ExtrinsicRefinementResult refined =
-        extrinsic_refinement(src.mesh, src.components.mask, dst.mesh, dst.components.mask, out.map, o.extrinsic, threads);
-    out.extrinsic_seed_energy = refined.seed_energy;
-    out.extrinsic_energy = refined.energy;
-    out.extrinsic_rejected = refined.rejected;
-    out.extrinsic_changed = refined.changed;
-    out.map = std::move(refined.map);
-    out.timings.extrinsic = seconds_since(t0);
+    report_progress(o, "polishing the map (a second ZoomOut)");
+    ZoomOutResult polished = zoomout(src.basis, dst.basis, out.map, o.polish, threads);
+    if (!polished.rejected) out.map = std::move(polished.map);
+    out.timings.spectral_refinement += seconds_since(t0);
   }
-  // 10. A map of proxies: lifted to the given meshes (proxy.h).
-  if (!src.proxy.empty() || !dst.proxy.empty()) {
-    t0 = clock::now();
-    say("lifting the map to full resolution");
-    out.map = lift_map(out.map, src.mesh, src.proxy, dst.mesh, dst.proxy, threads);
-    for (VertexMap& m : out.hypothesis_maps) m = lift_map(m, src.mesh, src.proxy, dst.mesh, dst.proxy, threads);
-    auto original = [](const ProxyLift& lift, std::vector<int>& ids) {
-      if (!lift.empty())
-        for (int& v : ids) v = lift.original(v);
-    };
-    original(src.proxy, out.base_src);
-    original(dst.proxy, out.base_dst);
-    out.src_proxy_vertices = src.proxy.empty() ? 0 : static_cast<int>(src.mesh.V.rows());
-    out.dst_proxy_vertices = dst.proxy.empty() ? 0 : static_cast<int>(dst.mesh.V.rows());
-    out.timings.proxy = seconds_since(t0);
-  }
+}
+
+/// \brief Step 9c: out.map refined in space (extrinsic_refinement.h), on the meshes that were
+/// matched. Fills out.map, the extrinsic fields and the timing.
+template <class Solver>
+void refine_extrinsically(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                          const PipelineOptions& o, int threads, MatchResult& out) {
+  const auto t0 = std::chrono::steady_clock::now();
+  report_progress(o, "extrinsic refinement (as-rigid-as-possible deformation)");
+  ExtrinsicRefinementResult refined =
+      extrinsic_refinement(src.mesh, src.components.mask, dst.mesh, dst.components.mask, out.map, o.extrinsic, threads);
+  out.extrinsic_seed_energy = refined.seed_energy;
+  out.extrinsic_energy = refined.energy;
+  out.extrinsic_rejected = refined.rejected;
+  out.extrinsic_changed = refined.changed;
+  out.map = std::move(refined.map);
+  out.timings.extrinsic = seconds_since(t0);
+}
+
+/// \brief Step 10: a map of proxies lifted to the given meshes (proxy.h): the map, the hypothesis
+/// maps and the base vertices. Fills the proxy sizes and the timing.
+template <class Solver>
+void lift_from_proxies(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                       const PipelineOptions& o, int threads, MatchResult& out) {
+  const auto t0 = std::chrono::steady_clock::now();
+  report_progress(o, "lifting the map to full resolution");
+  out.map = lift_map(out.map, src.mesh, src.proxy, dst.mesh, dst.proxy, threads);
+  for (VertexMap& m : out.hypothesis_maps) m = lift_map(m, src.mesh, src.proxy, dst.mesh, dst.proxy, threads);
+  auto original = [](const ProxyLift& lift, std::vector<int>& ids) {
+    if (!lift.empty())
+      for (int& v : ids) v = lift.original(v);
+  };
+  original(src.proxy, out.base_src);
+  original(dst.proxy, out.base_dst);
+  out.src_proxy_vertices = src.proxy.empty() ? 0 : static_cast<int>(src.mesh.V.rows());
+  out.dst_proxy_vertices = dst.proxy.empty() ? 0 : static_cast<int>(dst.mesh.V.rows());
+  out.timings.proxy = seconds_since(t0);
+}
+
+/// match_prepared_with(), calling \p release_rows once the samplings' rows are no longer read.
+template <class Solver, class ReleaseRows>
+MatchResult match_prepared_impl(const BasicPreparedShape<Solver>& src, const BasicPreparedShape<Solver>& dst,
+                                const PipelineOptions& o, ReleaseRows&& release_rows) {
+  const auto t_start = std::chrono::steady_clock::now();
+  MatchResult out;
+  const int threads = resolve_threads(o.threads);
+
+  // 1. Even sampling on both shapes: done per shape (prepare_shape); here its counts and warnings.
+  report_samplings(src, dst, o, out);
+  // The work that needs only the bases starts now, in the background on two or more threads.
+  BackgroundInputs background = start_background_inputs(src, dst, o, threads);
+  // 2-5. Embed, align, solve, improve, compose, choose.
+  const AssignmentStage assignment = assign_base_vertices(src, dst, o, threads, out);
+  // 5b. Dense verification of the solutions nearly as consistent as the chosen one.
+  const size_t chosen = verify_solutions(src, dst, assignment, background, o, threads, out);
+  // 6-7. Anchor refinement, then the dense map.
+  refine_and_extend(src, dst, assignment.solutions[chosen].assignment, assignment.embedding, o, threads, release_rows,
+                    out);
+  // 8-9b. ZoomOut, the flip-free choice, the polish.
+  if (o.zoomout.final_size > 0) refine_spectrally(src, dst, background, o, threads, out);
+  // 9c. Last, the map refined in space, on the meshes that were matched.
+  if (o.extrinsic.iterations > 0) refine_extrinsically(src, dst, o, threads, out);
+  // 10. A map of proxies: lifted to the given meshes.
+  if (!src.proxy.empty() || !dst.proxy.empty()) lift_from_proxies(src, dst, o, threads, out);
   out.timings.total = seconds_since(t_start);
   return out;
 }
