@@ -20,7 +20,10 @@ namespace spectral_corr {
 /// The default number of base vertices per shape (SamplingOptions, PipelineOptions, the CLI).
 /// 400 rather than the 300 we started with: the front and back of a human differ in small parts
 /// (face, feet) that 300 samples barely resolve (FAUST 5k, 10 pairs: 2 flips at 400, 4 at 300;
-/// TOSCA 5k, 48 pairs: mean error 0.031 at both).
+/// TOSCA 5k, 48 pairs: mean error 0.031 at both). Asked again with the whole pipeline
+/// (2026-12-22, bench/results/samples_and_seeds_2026-12-22.md): 300 gave the same 5k means, but
+/// TOSCA full resolution 0.0106 against 0.0099 (one pair 0.0075 -> 0.0478), and the flip-free
+/// step had to rescue more maps (FAUST 2 against 0): the assignment is right less often.
 inline constexpr int default_sample_count = 400;
 
 /// Options of even_sampling.
